@@ -1,10 +1,12 @@
 //! PyO3 bindings: the `tableclear._core` extension module.
 
-use numpy::ndarray::{Array2, Array3, ArrayView3};
+use numpy::ndarray::{Array3, ArrayView3};
 use numpy::{
-    IntoPyArray, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
-    PyReadwriteArray2, PyReadwriteArray3,
+    IntoPyArray, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    PyReadonlyArray3, PyReadwriteArray2, PyReadwriteArray3,
 };
+use std::mem::MaybeUninit;
+
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
@@ -108,15 +110,30 @@ fn ur_ik<'py>(
             &copied
         }
     };
-    let (q, valid) = py.detach(|| {
-        let mut q = vec![0.0f64; n * MAX_SOLUTIONS * 6];
-        let mut valid = vec![false; n * MAX_SOLUTIONS];
-        ik_fill(flat, &p, &opt, &mut q, &mut valid);
-        (q, valid)
-    });
-    let q = Array3::from_shape_vec((n, MAX_SOLUTIONS, 6), q).expect("shape matches buffer");
-    let valid = Array2::from_shape_vec((n, MAX_SOLUTIONS), valid).expect("shape matches buffer");
-    Ok((q.into_pyarray(py), valid.into_pyarray(py)))
+    // Outputs come from NumPy's allocator, which asks the kernel for huge pages on large
+    // arrays: with 4 KiB pages, faulting in a fresh (N, 8, 6) result cost a third as much as
+    // solving it. They start uninitialised; the solver writes every element.
+    // SAFETY: the arrays are new and not yet visible to Python; only MaybeUninit views of
+    // their buffers are written below, and every element is written before they are returned.
+    let q_arr = unsafe { PyArray3::<f64>::new(py, [n, MAX_SOLUTIONS, 6], false) };
+    let valid_arr = unsafe { PyArray2::<bool>::new(py, [n, MAX_SOLUTIONS], false) };
+    if n > 0 {
+        // SAFETY: C-contiguous buffers of exactly these lengths, owned by the new arrays.
+        let (q, valid) = unsafe {
+            (
+                std::slice::from_raw_parts_mut(
+                    q_arr.data().cast::<MaybeUninit<f64>>(),
+                    n * MAX_SOLUTIONS * 6,
+                ),
+                std::slice::from_raw_parts_mut(
+                    valid_arr.data().cast::<MaybeUninit<bool>>(),
+                    n * MAX_SOLUTIONS,
+                ),
+            )
+        };
+        py.detach(|| kinematics::inverse_batch_par_uninit(flat, &p, &opt, q, valid));
+    }
+    Ok((q_arr, valid_arr))
 }
 
 // ---------------------------------------------------------------------------------------
@@ -313,22 +330,6 @@ fn dp_memory_estimate(problem: PyRef<'_, SolverProblem>) -> u64 {
     seqr::dp::memory_estimate(&problem.0)
 }
 
-/// Solve every target of `flat` (16 values each) into `q` (48 per target) and `valid` (8),
-/// writing every slot, so that reused buffers hold no stale solutions.
-fn ik_fill(flat: &[f64], p: &UrDh, opt: &IkOptions, q: &mut [f64], valid: &mut [bool]) {
-    q.par_chunks_mut(MAX_SOLUTIONS * 6)
-        .zip(valid.par_chunks_mut(MAX_SOLUTIONS))
-        .zip(flat.par_chunks(16))
-        .with_min_len(256)
-        .for_each(|((qk, vk), tk)| {
-            let sols = kinematics::inverse_all(&kinematics::affine_from_4x4(tk), p, opt);
-            for (s, sol) in sols.iter().enumerate() {
-                vk[s] = sol.is_some();
-                qk[s * 6..s * 6 + 6].copy_from_slice(sol.as_ref().unwrap_or(&[0.0; 6]));
-            }
-        });
-}
-
 /// `ur_ik` into caller-owned C-contiguous outputs (N, 8, 6) float64 and (N, 8) bool.
 #[pyfunction]
 #[pyo3(signature = (dh, targets, lower, upper, q_out, valid_out, tol = 1e-9, q6_free = 0.0))]
@@ -370,7 +371,7 @@ fn ur_ik_into<'py>(
     let valid = valid_out
         .as_slice_mut()
         .map_err(|_| PyValueError::new_err("valid_out must be C-contiguous"))?;
-    py.detach(|| ik_fill(flat, &p, &opt, q, valid));
+    py.detach(|| kinematics::inverse_batch_par(flat, &p, &opt, q, valid));
     Ok(())
 }
 

@@ -91,6 +91,36 @@ def test_fk_of_ik_is_exact_for_every_solution(qs: list[np.ndarray]) -> None:
             assert np.abs(back[:3, :3] - t[:3, :3]).max() <= 1e-9
 
 
+def test_configurations_where_branches_meet_are_solved_exactly() -> None:
+    # Joint angles drawn from values where IK branches meet or the closed form is at its
+    # worst (0, pi/2, pi, and tiny offsets from them): the batch kernel hands these targets
+    # to the scalar path, which must still find the configuration's pose, exactly.
+    special = np.array([0.0, np.pi, -np.pi, np.pi / 2, -np.pi / 2, 1e-9, -1e-9, 1e-7, 0.3, -2.0])
+    rng = np.random.default_rng(7)
+    q = special[rng.integers(0, len(special), size=(1500, 6))]
+    targets = np.array([oracle_fk(qi) for qi in q])
+    sols = KIN.ik(targets)
+    assert sols.count().min() >= 1
+    assert np.isfinite(sols.q).all()
+    for t, qk, vk in zip(targets, sols.q, sols.valid, strict=True):
+        for s in np.flatnonzero(vk):
+            back = oracle_fk(qk[s])
+            assert np.abs(back[:3, 3] - t[:3, 3]).max() <= 1e-9
+            assert np.abs(back[:3, :3] - t[:3, :3]).max() <= 1e-9
+
+
+def test_a_target_gets_the_same_answer_alone_or_in_any_batch() -> None:
+    rng = np.random.default_rng(11)
+    targets = KIN.fk(rng.uniform(-np.pi, np.pi, size=(67, 6)))
+    whole = KIN.ik(targets)
+    for k in (0, 7, 8, 66):
+        alone = KIN.ik(targets[k])
+        np.testing.assert_array_equal(alone.q[0], whole.q[k])
+        np.testing.assert_array_equal(alone.valid[0], whole.valid[k])
+    part = KIN.ik(targets[3:60])
+    np.testing.assert_array_equal(part.q, whole.q[3:60])
+
+
 def test_generic_configuration_has_eight_solutions() -> None:
     q = np.array([0.4, -1.1, 1.3, -0.9, 1.2, 0.3])
     sols = KIN.ik(oracle_fk(q))

@@ -11,6 +11,11 @@
 
 use std::f64::consts::PI;
 
+pub mod batch;
+mod lanes;
+
+pub use batch::{inverse_batch, inverse_batch_par, inverse_batch_par_uninit, inverse_batch_uninit};
+
 /// A rigid transform as a row-major 3x4 matrix `[R | p]`.
 pub type Affine = [[f64; 4]; 3];
 
@@ -74,6 +79,10 @@ impl Default for IkOptions {
 /// Solutions with a residual above this fraction of the tolerance are polished, so that what
 /// is returned meets the tolerance with a margin under anyone's forward model.
 const POLISH_BELOW: f64 = 0.01;
+
+/// How far outside [-1, 1] a cosine may fall from rounding and still be taken as +-1.
+/// Generous: clamping is harmless because every candidate is re-checked with FK.
+const ACOS_SLACK: f64 = 1e-7;
 
 /// Number of analytic branches: shoulder (2) x wrist (2) x elbow (2).
 pub const MAX_SOLUTIONS: usize = 8;
@@ -229,9 +238,7 @@ pub fn pose_error(a: &Affine, b: &Affine) -> (f64, f64) {
 /// `acos` that accepts rounding just outside [-1, 1] and refuses anything beyond it.
 #[inline]
 fn acos_tol(x: f64) -> Option<f64> {
-    // Generous: clamping is harmless because every candidate is re-checked with FK.
-    const SLACK: f64 = 1e-7;
-    if !x.is_finite() || x.abs() > 1.0 + SLACK {
+    if !x.is_finite() || x.abs() > 1.0 + ACOS_SLACK {
         None
     } else {
         Some(x.clamp(-1.0, 1.0).acos())
