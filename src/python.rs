@@ -11,7 +11,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
-use crate::kinematics::{self, IkOptions, UrDh, MAX_SOLUTIONS};
+use crate::kinematics::{self, IkOptions, Isa, UrDh, MAX_SOLUTIONS};
 
 fn dh_from(dh: &PyReadonlyArray1<'_, f64>) -> PyResult<UrDh> {
     let v = dh.as_slice()?;
@@ -21,6 +21,34 @@ fn dh_from(dh: &PyReadonlyArray1<'_, f64>) -> PyResult<UrDh> {
         ));
     }
     Ok(UrDh::from_slice(v))
+}
+
+/// The vector unit for the batch inverse: the widest this CPU has unless one is named.
+fn isa_from(name: Option<&str>) -> PyResult<Isa> {
+    let Some(name) = name else {
+        return Ok(Isa::best());
+    };
+    match Isa::from_name(name) {
+        Some(isa) if isa.supported() => Ok(isa),
+        Some(_) => Err(PyValueError::new_err(format!(
+            "isa={name:?}: this CPU does not support it; supported: {:?}",
+            ik_isas()
+        ))),
+        None => Err(PyValueError::new_err(format!(
+            "isa={name:?}: unknown; use one of {:?}",
+            Isa::ALL.map(Isa::name)
+        ))),
+    }
+}
+
+/// Vector instruction sets the batch inverse can use on this CPU, widest (the default) first.
+#[pyfunction]
+fn ik_isas() -> Vec<&'static str> {
+    Isa::ALL
+        .into_iter()
+        .filter(|i| i.supported())
+        .map(Isa::name)
+        .collect()
 }
 
 fn limits_from(v: &PyReadonlyArray1<'_, f64>, name: &str) -> PyResult<[f64; 6]> {
@@ -80,8 +108,8 @@ fn check_targets(t: &ArrayView3<'_, f64>) -> PyResult<()> {
 ///
 /// Returns `(q, valid)` with shapes (N, 8, 6) and (N, 8); invalid slots hold zeros.
 #[pyfunction]
-#[pyo3(signature = (dh, targets, lower, upper, tol = 1e-9, q6_free = 0.0))]
-#[allow(clippy::type_complexity)]
+#[pyo3(signature = (dh, targets, lower, upper, tol = 1e-9, q6_free = 0.0, isa = None))]
+#[allow(clippy::type_complexity, clippy::too_many_arguments)]
 fn ur_ik<'py>(
     py: Python<'py>,
     dh: PyReadonlyArray1<'py, f64>,
@@ -90,7 +118,9 @@ fn ur_ik<'py>(
     upper: PyReadonlyArray1<'py, f64>,
     tol: f64,
     q6_free: f64,
+    isa: Option<&str>,
 ) -> PyResult<(Bound<'py, PyArray3<f64>>, Bound<'py, PyArray2<bool>>)> {
+    let isa = isa_from(isa)?;
     let p = dh_from(&dh)?;
     let opt = IkOptions {
         lower: limits_from(&lower, "lower")?,
@@ -131,7 +161,7 @@ fn ur_ik<'py>(
                 ),
             )
         };
-        py.detach(|| kinematics::inverse_batch_par_uninit(flat, &p, &opt, q, valid));
+        py.detach(|| kinematics::inverse_batch_par_uninit(isa, flat, &p, &opt, q, valid));
     }
     Ok((q_arr, valid_arr))
 }
@@ -332,7 +362,7 @@ fn dp_memory_estimate(problem: PyRef<'_, SolverProblem>) -> u64 {
 
 /// `ur_ik` into caller-owned C-contiguous outputs (N, 8, 6) float64 and (N, 8) bool.
 #[pyfunction]
-#[pyo3(signature = (dh, targets, lower, upper, q_out, valid_out, tol = 1e-9, q6_free = 0.0))]
+#[pyo3(signature = (dh, targets, lower, upper, q_out, valid_out, tol = 1e-9, q6_free = 0.0, isa = None))]
 #[allow(clippy::too_many_arguments)]
 fn ur_ik_into<'py>(
     py: Python<'py>,
@@ -344,7 +374,9 @@ fn ur_ik_into<'py>(
     mut valid_out: PyReadwriteArray2<'py, bool>,
     tol: f64,
     q6_free: f64,
+    isa: Option<&str>,
 ) -> PyResult<()> {
+    let isa = isa_from(isa)?;
     let p = dh_from(&dh)?;
     let opt = IkOptions {
         lower: limits_from(&lower, "lower")?,
@@ -371,7 +403,7 @@ fn ur_ik_into<'py>(
     let valid = valid_out
         .as_slice_mut()
         .map_err(|_| PyValueError::new_err("valid_out must be C-contiguous"))?;
-    py.detach(|| kinematics::inverse_batch_par(flat, &p, &opt, q, valid));
+    py.detach(|| kinematics::inverse_batch_par(isa, flat, &p, &opt, q, valid));
     Ok(())
 }
 
@@ -382,6 +414,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ur_fk, m)?)?;
     m.add_function(wrap_pyfunction!(ur_ik, m)?)?;
     m.add_function(wrap_pyfunction!(ur_ik_into, m)?)?;
+    m.add_function(wrap_pyfunction!(ik_isas, m)?)?;
     m.add_class::<SolverProblem>()?;
     m.add_function(wrap_pyfunction!(solve_dp, m)?)?;
     m.add_function(wrap_pyfunction!(solve_heuristic, m)?)?;

@@ -18,8 +18,12 @@ def ur_ik(
     upper: npt.NDArray[np.float64],
     tol: float = 1e-9,
     q6_free: float = 0.0,
+    isa: str | None = None,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
-    """All IK branches (N, 8, 6) and their validity (N, 8) for flange poses (N, 4, 4)."""
+    """All IK branches (N, 8, 6) and their validity (N, 8) for flange poses (N, 4, 4).
+
+    ``isa`` names the vector unit (one of ``ik_isas()``); every one gives the same bits.
+    """
 
 def ur_ik_into(
     dh: npt.NDArray[np.float64],
@@ -30,8 +34,12 @@ def ur_ik_into(
     valid_out: npt.NDArray[np.bool_],
     tol: float = 1e-9,
     q6_free: float = 0.0,
+    isa: str | None = None,
 ) -> None:
     """``ur_ik`` into caller-owned C-contiguous outputs (N, 8, 6) and (N, 8)."""
+
+def ik_isas() -> list[str]:
+    """Vector instruction sets the batch IK can use on this CPU, widest (the default) first."""
 
 # -- sequencer (src/solver) ----------------------------------------------------------------
 

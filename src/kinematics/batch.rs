@@ -332,17 +332,61 @@ fn solve_all_avx2(
     solve_all::<4>(t, p, opt, q, valid)
 }
 
-/// Every IK branch for each target of `t` (row-major 4x4 poses, 16 values each), on this
-/// thread: slot `k` of target `i` goes to `q[i * 48 + 6 k ..][..6]` and `valid[i * 8 + k]`,
-/// with zeros in invalid slots. Every slot is written, so the outputs may start
-/// uninitialised, and reused buffers hold nothing stale.
-///
-/// The result is the same set of solutions as [`inverse_all`] returns target by target.
-/// The widest vector unit this CPU has is chosen at run time; every width rounds alike.
-///
-/// # Panics
-/// When the slices do not hold the same number of targets.
-pub fn inverse_batch_uninit(
+/// A vector instruction set the batch inverse can be compiled for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isa {
+    /// 8 lanes of AVX-512F.
+    Avx512,
+    /// 4 lanes of AVX2.
+    Avx2,
+    /// 2 lanes of what every CPU of the target has (SSE2 on x86-64, NEON on aarch64).
+    Baseline,
+    /// No lanes: [`inverse_all`] one target at a time, with libm's atan2 and acos. The
+    /// reference the lanes are measured against; the same solutions, to rounding.
+    Scalar,
+}
+
+impl Isa {
+    pub const ALL: [Isa; 4] = [Isa::Avx512, Isa::Avx2, Isa::Baseline, Isa::Scalar];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Isa::Avx512 => "avx512",
+            Isa::Avx2 => "avx2",
+            Isa::Baseline => "baseline",
+            Isa::Scalar => "scalar",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Isa> {
+        Isa::ALL.into_iter().find(|i| i.name() == name)
+    }
+
+    /// Whether this CPU can run it.
+    pub fn supported(self) -> bool {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            Isa::Baseline | Isa::Scalar => true,
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The widest one this CPU supports (what the batch functions use by default).
+    pub fn best() -> Isa {
+        Isa::ALL
+            .into_iter()
+            .find(|i| i.supported())
+            .unwrap_or(Isa::Baseline)
+    }
+}
+
+/// [`inverse_batch`] into possibly-uninitialised outputs (every element is written).
+fn inverse_batch_uninit(
+    isa: Isa,
     t: &[f64],
     p: &UrDh,
     opt: &IkOptions,
@@ -356,20 +400,31 @@ pub fn inverse_batch_uninit(
     );
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f") {
+        if isa == Isa::Avx512 && isa.supported() {
             // SAFETY: the CPU supports AVX-512F, checked just above.
             return unsafe { solve_all_avx512(t, p, opt, q, valid) };
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if isa == Isa::Avx2 && isa.supported() {
             // SAFETY: the CPU supports AVX2, checked just above.
             return unsafe { solve_all_avx2(t, p, opt, q, valid) };
         }
     }
+    if isa == Isa::Scalar {
+        for ((tk, qk), vk) in t
+            .chunks_exact(IN)
+            .zip(q.chunks_exact_mut(OUT_Q))
+            .zip(valid.chunks_exact_mut(MAX_SOLUTIONS))
+        {
+            solve_one(tk, p, opt, qk, vk);
+        }
+        return;
+    }
     solve_all::<2>(t, p, opt, q, valid)
 }
 
-/// [`inverse_batch_uninit`] split over the rayon thread pool.
+/// [`inverse_batch`] into possibly-uninitialised outputs, split over the rayon thread pool.
 pub fn inverse_batch_par_uninit(
+    isa: Isa,
     t: &[f64],
     p: &UrDh,
     opt: &IkOptions,
@@ -379,17 +434,40 @@ pub fn inverse_batch_par_uninit(
     q.par_chunks_mut(TASK * OUT_Q)
         .zip(valid.par_chunks_mut(TASK * MAX_SOLUTIONS))
         .zip(t.par_chunks(TASK * IN))
-        .for_each(|((qk, vk), tk)| inverse_batch_uninit(tk, p, opt, qk, vk));
+        .for_each(|((qk, vk), tk)| inverse_batch_uninit(isa, tk, p, opt, qk, vk));
 }
 
-/// [`inverse_batch_uninit`] into initialised buffers.
-pub fn inverse_batch(t: &[f64], p: &UrDh, opt: &IkOptions, q: &mut [f64], valid: &mut [bool]) {
-    inverse_batch_uninit(t, p, opt, as_uninit(q), as_uninit(valid));
+/// Every IK branch for each target of `t` (row-major 4x4 poses, 16 values each), on this
+/// thread: slot `k` of target `i` goes to `q[i * 48 + 6 k ..][..6]` and `valid[i * 8 + k]`,
+/// with zeros in invalid slots. Every slot is written, so reused buffers hold nothing stale.
+///
+/// The result is the same set of solutions as [`inverse_all`] returns target by target,
+/// and bit for bit the same for every vector `isa` ([`Isa::best`] is the fastest); an `isa`
+/// this CPU lacks runs as `Baseline`.
+///
+/// # Panics
+/// When the slices do not hold the same number of targets.
+pub fn inverse_batch(
+    isa: Isa,
+    t: &[f64],
+    p: &UrDh,
+    opt: &IkOptions,
+    q: &mut [f64],
+    valid: &mut [bool],
+) {
+    inverse_batch_uninit(isa, t, p, opt, as_uninit(q), as_uninit(valid));
 }
 
-/// [`inverse_batch_par_uninit`] into initialised buffers.
-pub fn inverse_batch_par(t: &[f64], p: &UrDh, opt: &IkOptions, q: &mut [f64], valid: &mut [bool]) {
-    inverse_batch_par_uninit(t, p, opt, as_uninit(q), as_uninit(valid));
+/// [`inverse_batch`] split over the rayon thread pool.
+pub fn inverse_batch_par(
+    isa: Isa,
+    t: &[f64],
+    p: &UrDh,
+    opt: &IkOptions,
+    q: &mut [f64],
+    valid: &mut [bool],
+) {
+    inverse_batch_par_uninit(isa, t, p, opt, as_uninit(q), as_uninit(valid));
 }
 
 /// View initialised outputs as possibly-uninitialised ones, to be overwritten.
@@ -542,14 +620,25 @@ mod tests {
         assert_eq!(solve::<2>(&t, &opt), reference);
         assert_eq!(solve::<4>(&t, &opt), reference);
         assert_eq!(solve::<8>(&t, &opt), reference);
-        let (mut q, mut v) = (
-            vec![0.0; qs.len() * OUT_Q],
-            vec![false; qs.len() * MAX_SOLUTIONS],
-        );
-        inverse_batch_par(&t, &UrDh::UR5E, &opt, &mut q, &mut v);
-        assert_eq!((q, v), reference);
+        // And through the entry points, compiled for each instruction set this CPU has.
+        for isa in Isa::ALL
+            .into_iter()
+            .filter(|&i| i.supported() && i != Isa::Scalar)
+        {
+            let mut q = vec![0.0; qs.len() * OUT_Q];
+            let mut v = vec![false; qs.len() * MAX_SOLUTIONS];
+            inverse_batch_par(isa, &t, &UrDh::UR5E, &opt, &mut q, &mut v);
+            assert!((q, v) == reference, "{isa:?} differs");
+        }
         let (mut q1, mut v1) = (vec![0.0; OUT_Q], vec![false; MAX_SOLUTIONS]);
-        inverse_batch(&t[7 * IN..8 * IN], &UrDh::UR5E, &opt, &mut q1, &mut v1);
+        inverse_batch(
+            Isa::best(),
+            &t[7 * IN..8 * IN],
+            &UrDh::UR5E,
+            &opt,
+            &mut q1,
+            &mut v1,
+        );
         assert_eq!(q1, reference.0[7 * OUT_Q..8 * OUT_Q]);
         assert_eq!(v1, reference.1[7 * MAX_SOLUTIONS..8 * MAX_SOLUTIONS]);
     }

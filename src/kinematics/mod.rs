@@ -14,7 +14,7 @@ use std::f64::consts::PI;
 pub mod batch;
 mod lanes;
 
-pub use batch::{inverse_batch, inverse_batch_par, inverse_batch_par_uninit, inverse_batch_uninit};
+pub use batch::{inverse_batch, inverse_batch_par, inverse_batch_par_uninit, Isa};
 
 /// A rigid transform as a row-major 3x4 matrix `[R | p]`.
 pub type Affine = [[f64; 4]; 3];
