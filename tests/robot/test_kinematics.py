@@ -190,3 +190,23 @@ def test_ik_into_reused_outputs_matches_fresh_outputs() -> None:
     np.testing.assert_array_equal(out.q, fresh.q)
     with pytest.raises(UserInputError, match="out holds 300 targets"):
         KIN.ik(a[:10], out=out)
+
+
+def test_every_vector_unit_gives_the_same_bits_and_the_scalar_inverse_the_same_solutions() -> None:
+    from tableclear import _core
+
+    rng = np.random.default_rng(5)
+    t = KIN.fk(rng.uniform(-np.pi, np.pi, size=(501, 6)))
+    args = (KIN._dh, t, KIN._lower, KIN._upper, KIN.tol)
+    isas = _core.ik_isas()
+    assert isas[-2:] == ["baseline", "scalar"]
+    q, valid = _core.ur_ik(*args)
+    for isa in isas[:-1]:
+        qi, vi = _core.ur_ik(*args, isa=isa)
+        np.testing.assert_array_equal(qi, q)
+        np.testing.assert_array_equal(vi, valid)
+    qs, vs = _core.ur_ik(*args, isa="scalar")
+    np.testing.assert_array_equal(vs, valid)
+    assert np.abs(np.angle(np.exp(1j * (qs - q)))).max() < 1e-9
+    with pytest.raises(ValueError, match="unknown"):
+        _core.ur_ik(*args, isa="avx9000")
