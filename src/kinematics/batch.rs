@@ -308,29 +308,24 @@ fn solve_groups<const L: usize>(
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn solve_all_avx512(
-    t: &[f64],
-    p: &UrDh,
-    opt: &IkOptions,
-    q: &mut [MaybeUninit<f64>],
-    valid: &mut [MaybeUninit<bool>],
-) {
-    solve_all::<8>(t, p, opt, q, valid)
+/// `solve_all::<L>` compiled for a target feature (called only when the CPU has it).
+macro_rules! solve_all_with {
+    ($name:ident, $feature:literal, $lanes:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $feature)]
+        fn $name(
+            t: &[f64],
+            p: &UrDh,
+            opt: &IkOptions,
+            q: &mut [MaybeUninit<f64>],
+            valid: &mut [MaybeUninit<bool>],
+        ) {
+            solve_all::<$lanes>(t, p, opt, q, valid)
+        }
+    };
 }
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn solve_all_avx2(
-    t: &[f64],
-    p: &UrDh,
-    opt: &IkOptions,
-    q: &mut [MaybeUninit<f64>],
-    valid: &mut [MaybeUninit<bool>],
-) {
-    solve_all::<4>(t, p, opt, q, valid)
-}
+solve_all_with!(solve_all_avx512, "avx512f", 8);
+solve_all_with!(solve_all_avx2, "avx2", 4);
 
 /// A vector instruction set the batch inverse can be compiled for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -384,7 +379,7 @@ impl Isa {
     }
 }
 
-/// [`inverse_batch`] into possibly-uninitialised outputs (every element is written).
+/// [`inverse_batch_par`] on this thread, into possibly-uninitialised outputs.
 fn inverse_batch_uninit(
     isa: Isa,
     t: &[f64],
@@ -396,7 +391,7 @@ fn inverse_batch_uninit(
     let n = t.len() / IN;
     assert!(
         t.len() == n * IN && q.len() == n * OUT_Q && valid.len() == n * MAX_SOLUTIONS,
-        "inverse_batch: buffers for different numbers of targets"
+        "inverse_batch_par: buffers for different numbers of targets"
     );
     #[cfg(target_arch = "x86_64")]
     {
@@ -422,7 +417,7 @@ fn inverse_batch_uninit(
     solve_all::<2>(t, p, opt, q, valid)
 }
 
-/// [`inverse_batch`] into possibly-uninitialised outputs, split over the rayon thread pool.
+/// [`inverse_batch_par`] into possibly-uninitialised outputs (every element is written).
 pub fn inverse_batch_par_uninit(
     isa: Isa,
     t: &[f64],
@@ -437,9 +432,10 @@ pub fn inverse_batch_par_uninit(
         .for_each(|((qk, vk), tk)| inverse_batch_uninit(isa, tk, p, opt, qk, vk));
 }
 
-/// Every IK branch for each target of `t` (row-major 4x4 poses, 16 values each), on this
-/// thread: slot `k` of target `i` goes to `q[i * 48 + 6 k ..][..6]` and `valid[i * 8 + k]`,
-/// with zeros in invalid slots. Every slot is written, so reused buffers hold nothing stale.
+/// Every IK branch for each target of `t` (row-major 4x4 poses, 16 values each), over the
+/// rayon thread pool: slot `k` of target `i` goes to `q[i * 48 + 6 k ..][..6]` and
+/// `valid[i * 8 + k]`, with zeros in invalid slots. Every slot is written, so reused buffers
+/// hold nothing stale.
 ///
 /// The result is the same set of solutions as [`inverse_all`] returns target by target,
 /// and bit for bit the same for every vector `isa` ([`Isa::best`] is the fastest); an `isa`
@@ -447,18 +443,6 @@ pub fn inverse_batch_par_uninit(
 ///
 /// # Panics
 /// When the slices do not hold the same number of targets.
-pub fn inverse_batch(
-    isa: Isa,
-    t: &[f64],
-    p: &UrDh,
-    opt: &IkOptions,
-    q: &mut [f64],
-    valid: &mut [bool],
-) {
-    inverse_batch_uninit(isa, t, p, opt, as_uninit(q), as_uninit(valid));
-}
-
-/// [`inverse_batch`] split over the rayon thread pool.
 pub fn inverse_batch_par(
     isa: Isa,
     t: &[f64],
@@ -479,15 +463,8 @@ fn as_uninit<T: Copy>(v: &mut [T]) -> &mut [MaybeUninit<T>] {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{forward, forward_chain, pose_error};
+    use super::super::{forward, forward_chain, lcg, pose_error};
     use super::*;
-
-    fn lcg(state: &mut u64) -> f64 {
-        *state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((*state >> 11) as f64) / ((1u64 << 53) as f64)
-    }
 
     /// Flange poses of joint vectors, flattened as the batch reads them.
     fn targets(qs: &[[f64; 6]]) -> Vec<f64> {
@@ -631,7 +608,7 @@ mod tests {
             assert!((q, v) == reference, "{isa:?} differs");
         }
         let (mut q1, mut v1) = (vec![0.0; OUT_Q], vec![false; MAX_SOLUTIONS]);
-        inverse_batch(
+        inverse_batch_par(
             Isa::best(),
             &t[7 * IN..8 * IN],
             &UrDh::UR5E,

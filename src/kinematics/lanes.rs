@@ -260,6 +260,7 @@ pub fn atan2<const L: usize>(y: F<L>, x: F<L>) -> F<L> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::lcg;
     use super::*;
 
     fn ulps(a: f64, b: f64) -> f64 {
@@ -271,10 +272,7 @@ mod tests {
         let mut s = 3u64;
         let mut worst = 0.0f64;
         for i in 0..2_000_000 {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let a = ((s >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 * PI - PI;
+            let a = lcg(&mut s) * 2.0 * PI - PI;
             // Radii from 1e-12 to 1e3 so the ratio, not the scale, is what is tested.
             let r = 10f64.powf(-12.0 + 15.0 * ((i % 1000) as f64) / 1000.0);
             let (y, x) = (r * a.sin(), r * a.cos());

@@ -14,7 +14,7 @@ use std::f64::consts::PI;
 pub mod batch;
 mod lanes;
 
-pub use batch::{inverse_batch, inverse_batch_par, inverse_batch_par_uninit, Isa};
+pub use batch::{inverse_batch_par, inverse_batch_par_uninit, Isa};
 
 /// A rigid transform as a row-major 3x4 matrix `[R | p]`.
 pub type Affine = [[f64; 4]; 3];
@@ -580,16 +580,19 @@ pub fn affine_from_4x4(v: &[f64]) -> Affine {
     ]
 }
 
+/// A seeded uniform draw in [0, 1) for the tests of this module and its children (Knuth's
+/// MMIX linear congruential generator, top 53 bits).
+#[cfg(test)]
+pub(crate) fn lcg(state: &mut u64) -> f64 {
+    *state = state
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    ((*state >> 11) as f64) / ((1u64 << 53) as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn lcg(state: &mut u64) -> f64 {
-        *state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((*state >> 11) as f64) / ((1u64 << 53) as f64)
-    }
 
     #[test]
     fn closed_form_matches_link_chain() {
