@@ -51,8 +51,9 @@ fn mul<const L: usize>(a: &Pose<L>, b: &Pose<L>) -> Pose<L> {
 
 /// Wrap into (-pi, pi], then pick the first of a, a - 2 pi, a + 2 pi within `[lo, hi]`.
 ///
-/// The same steps as the scalar `fit_limits`; its loops run at most twice here, since every
-/// angle is a sum of at most three atan2 values (|angle| < 5 pi).
+/// The same steps as the scalar `fit_limits`, whose loops three steps each replace here:
+/// every angle is within 5 pi of zero (the widest, q4 = q234 + pi - q2 - q3, is a sum of
+/// four atan2 values and pi).
 #[inline(always)]
 fn fit<const L: usize>(angle: F<L>, lo: f64, hi: f64) -> (F<L>, M<L>) {
     let (pi, tau) = (F::splat(PI), 2.0 * PI);
