@@ -97,6 +97,25 @@ fn ur_fk<'py>(
     Ok(out.into_pyarray(py))
 }
 
+/// The arm, options and vector unit of an IK call, from its Python arguments.
+fn ik_setup(
+    dh: &PyReadonlyArray1<'_, f64>,
+    lower: &PyReadonlyArray1<'_, f64>,
+    upper: &PyReadonlyArray1<'_, f64>,
+    tol: f64,
+    q6_free: f64,
+    isa: Option<&str>,
+) -> PyResult<(Isa, UrDh, IkOptions)> {
+    let (isa, p) = (isa_from(isa)?, dh_from(dh)?);
+    let opt = IkOptions {
+        lower: limits_from(lower, "lower")?,
+        upper: limits_from(upper, "upper")?,
+        tol,
+        q6_free,
+    };
+    Ok((isa, p, opt))
+}
+
 fn check_targets(t: &ArrayView3<'_, f64>) -> PyResult<()> {
     if t.shape()[1] != 4 || t.shape()[2] != 4 {
         return Err(PyValueError::new_err("targets must have shape (N, 4, 4)"));
@@ -120,14 +139,7 @@ fn ur_ik<'py>(
     q6_free: f64,
     isa: Option<&str>,
 ) -> PyResult<(Bound<'py, PyArray3<f64>>, Bound<'py, PyArray2<bool>>)> {
-    let isa = isa_from(isa)?;
-    let p = dh_from(&dh)?;
-    let opt = IkOptions {
-        lower: limits_from(&lower, "lower")?,
-        upper: limits_from(&upper, "upper")?,
-        tol,
-        q6_free,
-    };
+    let (isa, p, opt) = ik_setup(&dh, &lower, &upper, tol, q6_free, isa)?;
     let t = targets.as_array();
     check_targets(&t)?;
     let n = t.shape()[0];
@@ -376,14 +388,7 @@ fn ur_ik_into<'py>(
     q6_free: f64,
     isa: Option<&str>,
 ) -> PyResult<()> {
-    let isa = isa_from(isa)?;
-    let p = dh_from(&dh)?;
-    let opt = IkOptions {
-        lower: limits_from(&lower, "lower")?,
-        upper: limits_from(&upper, "upper")?,
-        tol,
-        q6_free,
-    };
+    let (isa, p, opt) = ik_setup(&dh, &lower, &upper, tol, q6_free, isa)?;
     let t = targets.as_array();
     check_targets(&t)?;
     let n = t.shape()[0];
