@@ -153,8 +153,8 @@ fn ur_ik<'py>(
         }
     };
     // Outputs come from NumPy's allocator, which asks the kernel for huge pages on large
-    // arrays: with 4 KiB pages, faulting in a fresh (N, 8, 6) result cost a third as much as
-    // solving it. They start uninitialised; the solver writes every element.
+    // arrays; zeroed 4 KiB pages faulted in one by one are slower (benchmarks/ik.py times
+    // both). They start uninitialised; the solver writes every element.
     // SAFETY: the arrays are new and not yet visible to Python; only MaybeUninit views of
     // their buffers are written below, and every element is written before they are returned.
     let q_arr = unsafe { PyArray3::<f64>::new(py, [n, MAX_SOLUTIONS, 6], false) };

@@ -1,8 +1,8 @@
 //! Batch inverse kinematics: the closed form of [`inverse_all`], for `L` targets at a time.
 //!
 //! The scalar inverse branches on every target (which of the 8 candidates exist, whether a
-//! wrist is singular, whether a solution needs polishing), and a third of its time goes to
-//! `atan2`/`acos` calls one at a time. Here all 8 candidates of `L` targets are computed
+//! wrist is singular, whether a solution needs polishing) and calls libm's `atan2`/`acos`
+//! one at a time (a third of its profile). Here all 8 candidates of `L` targets are computed
 //! side by side without branches, with a polynomial `atan2` (`lanes::atan2`), and a
 //! candidate is kept by a mask: it exists, fits the joint limits and passes the FK re-check.
 //!
