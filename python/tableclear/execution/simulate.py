@@ -48,7 +48,7 @@ from tableclear.execution.replan import (
 )
 from tableclear.geometry import FloatArray, planar_matrix, quat_to_matrix, wrap_angle, yaw_of_matrix
 from tableclear.pipeline import ScenePlan
-from tableclear.planning import solve
+from tableclear.planning import Plan, solve
 from tableclear.robot.kinematics import ArmKinematics
 from tableclear.scene.library import ObjectLibrary, default_library
 from tableclear.scene.schema import Scene
@@ -587,11 +587,15 @@ class _Executor:
         reason: str,
         n: int,
         before: float,
+        solved: tuple[RemainingProblem, Plan] | None = None,
     ) -> list[tuple[int, int]]:
+        """Replan the remaining objects from the current base (``solved``: already done)."""
         if not actions:
             return []
-        sub = remaining_problem(self.costs, actions, self.at)
-        plan = solve(sub.problem, method="dp")
+        if solved is None:
+            sub = remaining_problem(self.costs, actions, self.at)
+            solved = (sub, solve(sub.problem, method="dp"))
+        sub, plan = solved
         seq = sub.decode(plan)
         self.replans.append(
             ReplanRecord(
@@ -686,12 +690,13 @@ class _Executor:
                     if here is not None
                     else float("inf")
                 )
+                if here is None:
+                    queue = self._replan(actions, "invalid", n, before)
+                    continue
                 sub = remaining_problem(c, actions, self.at)
                 best = solve(sub.problem, method="dp")
-                if here is None or best.cost < before - p.replan_threshold:
-                    queue = self._replan(
-                        actions, "invalid" if here is None else "cheaper", n, before
-                    )
+                if best.cost < before - p.replan_threshold:
+                    queue = self._replan(actions, "cheaper", n, before, (sub, best))
                     continue
                 queue[0] = (n, here)
                 s, a = here, new
