@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
 
+from tableclear._io import atomic_write_bytes
 from tableclear.costs.problem import CostModel
 from tableclear.scene.library import ObjectLibrary, default_library
 from tableclear.scene.validate import object_footprint
@@ -15,12 +17,12 @@ def plot_costs(costs: CostModel, path: str | Path, library: ObjectLibrary | None
     """Draw table, objects and candidate base poses (arrows) coloured by their best pick time.
 
     A base pose serving several objects takes the colour of its cheapest pick. Unreachable
-    objects are outlined in red. The figure is written with matplotlib's Agg backend.
+    objects are outlined in red. The figure is written with matplotlib's Agg backend, in the
+    format of the path's suffix (PNG without one), atomically.
     """
-    import matplotlib
+    from tableclear.plots import _pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     lib = library or default_library()
     scene = costs.scene
@@ -83,7 +85,7 @@ def plot_costs(costs: CostModel, path: str | Path, library: ObjectLibrary | None
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
     out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=out.suffix.lstrip(".").lower() or "png")
     plt.close(fig)
-    return out
+    return atomic_write_bytes(out, buf.getvalue())

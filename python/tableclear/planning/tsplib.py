@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from tableclear._io import atomic_write_text
 from tableclear.errors import UserInputError
 from tableclear.planning.plan import Plan
 from tableclear.planning.problem import Action, Problem
@@ -347,10 +348,7 @@ def write_gtsp(inst: TsplibInstance, path: str | os.PathLike[str], comment: str 
         *(f"{i + 1} {' '.join(str(v + 1) for v in c)} -1" for i, c in enumerate(inst.clusters)),
         "EOF",
     ]
-    target = Path(path)
-    tmp = target.with_name(f".{target.name}.tmp")
-    tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    os.replace(tmp, target)
+    atomic_write_text(path, "\n".join(lines) + "\n")
 
 
 def read_tsplib(path: str | os.PathLike[str]) -> TsplibInstance:
