@@ -63,6 +63,29 @@ def test_user_errors_exit_2_without_traceback(tmp_path: Path) -> None:
         assert "Traceback" not in out.stderr
 
 
+def test_unwritable_outputs_and_non_finite_options_exit_2_without_traceback(
+    tmp_path: Path,
+) -> None:
+    scene = tmp_path / "s.yaml"
+    assert run("scene", "random", "-o", str(scene)).returncode == 0
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    for args, expected in (
+        (("scene", "random", "-o", str(blocker / "s.yaml")), "cannot write"),
+        (("scene", "random", "-o", str(tmp_path)), "cannot write"),
+        (("scene", "random", "--table", "nan,1,1", "-o", str(tmp_path / "t.yaml")), "--table"),
+        (("plan", str(scene), "--lambda", "inf"), "--lambda"),
+        (("plan", str(scene), "--phi", "inf"), "--phi"),
+        (("bench", "paper", "--phi", "1e400", "--out", str(tmp_path / "b")), "--phi"),
+    ):
+        out = run(*args)
+        assert out.returncode == 2, args
+        assert "Traceback" not in out.stderr
+        assert expected in out.stderr, (args, out.stderr)
+    # Nothing half-written is left behind.
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "s.yaml"]
+
+
 def test_robot_show_default() -> None:
     out = run("robot", "show")
     assert out.returncode == 0 and "UR5e" in out.stdout and "MiR100" in out.stdout

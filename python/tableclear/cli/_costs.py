@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -13,6 +14,7 @@ from tableclear.cli._app import app, console
 from tableclear.costs.problem import CostModel, compute_costs, write_problem
 from tableclear.errors import UserInputError
 from tableclear.reachability.cache import NpzCache
+from tableclear.reachability.candidates import grid_problems
 from tableclear.scene import load_scene
 
 LambdaOpt = Annotated[
@@ -25,14 +27,9 @@ NoCacheOpt = Annotated[
 
 
 def check_grid(lam: float, phi: float) -> None:
-    """Validate the ``--lambda`` and ``--phi`` options (shared with ``tableclear plan``)."""
-    if not lam > 0:
-        raise UserInputError(f"--lambda: must be > 0 m, got {lam}")
-    steps = 360.0 / phi if phi > 0 else 0.0
-    if not (phi > 0 and abs(steps - round(steps)) < 1e-6):
-        raise UserInputError(
-            f"--phi: must divide 360° into whole steps (e.g. 45, 22.5), got {phi:g}"
-        )
+    """Validate the ``--lambda`` and ``--phi`` (degrees) options, as ``GridSpec`` will."""
+    if problems := grid_problems(lam, math.radians(phi)):
+        raise UserInputError(*(f"--{name}: {msg}" for name, msg in problems))
 
 
 def _costs(scene_path: Path, lam: float, phi: float, no_cache: bool) -> CostModel:

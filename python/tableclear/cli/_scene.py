@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -22,9 +23,9 @@ def _parse_table(text: str) -> tuple[float, float, float]:
         vals = tuple(float(v) for v in text.split(","))
     except ValueError:
         vals = ()
-    if len(vals) != 3 or min(vals) <= 0:
+    if len(vals) != 3 or not all(math.isfinite(v) and v > 0 for v in vals):
         raise UserInputError(
-            f"--table: expected LENGTH,WIDTH,HEIGHT in metres (all > 0), got '{text}'"
+            f"--table: expected LENGTH,WIDTH,HEIGHT in metres (all finite and > 0), got '{text}'"
         )
     return vals[0], vals[1], vals[2]
 

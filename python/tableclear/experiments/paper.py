@@ -34,6 +34,7 @@ from tableclear.errors import UserInputError
 from tableclear.experiments.naive import DEFAULT_STEP, naive_plan
 from tableclear.planning import Plan, check_plan, solve
 from tableclear.reachability.cache import NpzCache
+from tableclear.reachability.candidates import grid_problems
 from tableclear.scene.generate import random_scene
 
 METHODS: tuple[str, ...] = ("dp", "heuristic", "naive")
@@ -261,11 +262,7 @@ def check_options(n_scenes: int, n_objects: int, lam: float, phi_deg: float, q: 
         msgs.append(f"--scenes: must be >= 1, got {n_scenes}")
     if n_objects < 1:
         msgs.append(f"--objects: must be >= 1, got {n_objects}")
-    if not (math.isfinite(lam) and lam > 0):
-        msgs.append(f"--lambda: must be a positive length in m, got {lam}")
-    n_yaw = 360.0 / phi_deg if phi_deg > 0 else math.nan
-    if not (math.isfinite(n_yaw) and abs(n_yaw - round(n_yaw)) < 1e-6):
-        msgs.append(f"--phi: must divide 360° into whole steps, got {phi_deg}")
+    msgs += [f"--{name}: {msg}" for name, msg in grid_problems(lam, math.radians(phi_deg))]
     if not (math.isfinite(q) and q > 0):
         msgs.append(f"--q: must be a positive distance in m, got {q}")
     if msgs:

@@ -22,12 +22,14 @@ makes the K×K navigation matrix cheap; the batch IK makes direct evaluation fas
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from tableclear.costs.grasp import GraspTimer, nearest_equivalent
+from tableclear.errors import UserInputError
 from tableclear.geometry import FloatArray, invert, planar_matrix
 from tableclear.reachability.cache import NpzCache, hash_key
 from tableclear.reachability.collision import CapsuleModel, dh_frames
@@ -48,6 +50,23 @@ CACHE_VERSION = "reach-3"
 """Bumped whenever the meaning of cached arrays changes."""
 
 
+def grid_problems(lam: float, phi: float) -> list[tuple[str, str]]:
+    """What is wrong with a grid step ``lam`` (m) and yaw step ``phi`` (rad), as pairs of
+    the parameter's name (``lambda``, ``phi``) and a message; empty when both are valid."""
+    problems = []
+    if not (math.isfinite(lam) and lam > 0):
+        problems.append(("lambda", f"must be a positive length in m, got {lam:g}"))
+    n = 2 * math.pi / phi if phi > 0 else math.nan
+    if not (math.isfinite(n) and abs(n - round(n)) < 1e-6 and round(n) >= 1):
+        problems.append(
+            (
+                "phi",
+                f"must divide 360° into whole steps (e.g. 45, 22.5), got {math.degrees(phi):g}°",
+            )
+        )
+    return problems
+
+
 @dataclass(frozen=True)
 class GridSpec:
     """The base pose grid: translation step ``lam`` (m) and yaw step ``phi`` (rad).
@@ -60,13 +79,8 @@ class GridSpec:
     phi: float
 
     def __post_init__(self) -> None:
-        if not (self.lam > 0 and np.isfinite(self.lam)):
-            raise ValueError(f"lambda must be > 0 m, got {self.lam}")
-        n = 2 * np.pi / self.phi if self.phi > 0 else np.nan
-        if not (np.isfinite(n) and abs(n - round(n)) < 1e-6 and round(n) >= 1):
-            raise ValueError(
-                f"phi must divide 360° into a whole number of steps, got {np.degrees(self.phi):g}°"
-            )
+        if problems := grid_problems(self.lam, self.phi):
+            raise UserInputError(*(f"{name} {msg}" for name, msg in problems))
 
     @property
     def n_yaw(self) -> int:
