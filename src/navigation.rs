@@ -205,20 +205,7 @@ impl Graph {
                 }
             }
         }
-        for k in 0..s {
-            for a in 0..s {
-                let ak = best[a * s + k];
-                if !ak.is_finite() {
-                    continue;
-                }
-                for b in 0..s {
-                    let c = ak + best[k * s + b];
-                    if c < best[a * s + b] {
-                        best[a * s + b] = c;
-                    }
-                }
-            }
-        }
+        min_plus_closure(&mut best, s);
         Graph {
             nodes,
             edges,

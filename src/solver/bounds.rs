@@ -24,22 +24,29 @@ pub struct Bounds {
 // Subtracted from every bound so that rounding in the sums can never make it inadmissible.
 const SLACK_REL: f64 = 1e-12;
 
+/// `into[m * k + b]`: the cheapest move from a base of object m to base b; `out_of[m * k + b]`:
+/// the cheapest move from base b to a base of object m.
+fn move_tables(c: &Compact) -> (Vec<f64>, Vec<f64>) {
+    let (n, k) = (c.n, c.k);
+    let mut into = vec![f64::INFINITY; n * k];
+    let mut out_of = vec![f64::INFINITY; n * k];
+    for m in 0..n {
+        for &(bm, _, _) in &c.options[m] {
+            for b in 0..k {
+                let i = &mut into[m * k + b];
+                *i = i.min(c.nav(bm, b));
+                let o = &mut out_of[m * k + b];
+                *o = o.min(c.nav(b, bm));
+            }
+        }
+    }
+    (into, out_of)
+}
+
 impl Bounds {
     pub fn new(c: &Compact) -> Bounds {
         let (n, k) = (c.n, c.k);
-        // into[m][b] = cheapest move from a base of object m to base b; out_of likewise.
-        let mut into = vec![f64::INFINITY; n * k];
-        let mut out_of = vec![f64::INFINITY; n * k];
-        for m in 0..n {
-            for &(bm, _, _) in &c.options[m] {
-                for b in 0..k {
-                    let i = &mut into[m * k + b];
-                    *i = i.min(c.nav(bm, b));
-                    let o = &mut out_of[m * k + b];
-                    *o = o.min(c.nav(b, bm));
-                }
-            }
-        }
+        let (into, out_of) = move_tables(c);
         // Best and second-best over objects per base, so "min over m != r" is O(1).
         let best2 = |t: &[f64]| -> Vec<[(f64, usize); 2]> {
             (0..k)
@@ -136,18 +143,7 @@ pub struct SubsetBound {
 impl SubsetBound {
     pub fn new(c: &Compact) -> SubsetBound {
         let (n, k) = (c.n, c.k);
-        let mut into = vec![f64::INFINITY; n * k];
-        let mut outof = vec![f64::INFINITY; n * k];
-        for m in 0..n {
-            for &(bm, _, _) in &c.options[m] {
-                for v in 0..k {
-                    let i = &mut into[m * k + v];
-                    *i = i.min(c.nav(bm, v));
-                    let o = &mut outof[m * k + v];
-                    *o = o.min(c.nav(v, bm));
-                }
-            }
-        }
+        let (into, outof) = move_tables(c);
         SubsetBound {
             n,
             k,

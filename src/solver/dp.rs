@@ -695,17 +695,7 @@ mod tests {
     }
 
     fn metric_closure(mut p: Problem) -> Problem {
-        let k = p.num_bases;
-        for m in 0..k {
-            for i in 0..k {
-                for j in 0..k {
-                    let v = p.nav[i * k + m] + p.nav[m * k + j];
-                    if v < p.nav[i * k + j] {
-                        p.nav[i * k + j] = v;
-                    }
-                }
-            }
-        }
+        crate::navigation::min_plus_closure(&mut p.nav, p.num_bases);
         p
     }
 
