@@ -296,7 +296,7 @@ fn solve_err(e: SolveError) -> PyErr {
 
 /// Exact DP (see `src/solver/dp.rs`); returns a dict with the action-index sequence.
 #[pyfunction]
-#[pyo3(signature = (problem, time_limit = None, memory_budget = 8u64 << 30, cutoff = None, local_rounds = 100, dominance = None, subset_bound = false))]
+#[pyo3(signature = (problem, time_limit = None, memory_budget = seqr::dp::DEFAULT_MEMORY_BUDGET, cutoff = None, local_rounds = seqr::local::DEFAULT_ROUNDS, dominance = None, subset_bound = false))]
 #[allow(clippy::too_many_arguments)]
 fn solve_dp<'py>(
     py: Python<'py>,

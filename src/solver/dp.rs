@@ -51,13 +51,16 @@ pub struct DpOptions {
     pub subset_bound: bool,
 }
 
+/// Default memory budget of the DP tables: 8 GiB.
+pub const DEFAULT_MEMORY_BUDGET: u64 = 8 << 30;
+
 impl Default for DpOptions {
     fn default() -> Self {
         DpOptions {
             time_limit: None,
-            memory_budget: 8 << 30,
+            memory_budget: DEFAULT_MEMORY_BUDGET,
             cutoff: None,
-            local_rounds: 100,
+            local_rounds: local::DEFAULT_ROUNDS,
             dominance: None,
             subset_bound: false,
         }
@@ -78,21 +81,26 @@ fn binom(n: u64, k: u64) -> u64 {
     (0..k).fold(1u64, |acc, i| acc * (n - i) / (i + 1))
 }
 
-fn estimate(c: &Compact) -> u64 {
+/// Number of (subset, base) table entries, in closed form: a base hosting options of m
+/// objects appears in every subset except the 2^(n-m) that avoid all of them.
+fn state_entries(c: &Compact) -> u64 {
     let n = c.n as u64;
-    if c.n > MAX_OBJECTS {
-        return u64::MAX;
-    }
-    let subsets = 1u64 << n;
-    // A base hosting options of m objects appears in every subset except the 2^(n-m)
-    // that avoid all of them.
     let mut count = vec![0u64; c.k];
     for opts in &c.options {
         for &(b, _, _) in opts {
             count[b] += 1;
         }
     }
-    let entries: u64 = count.iter().map(|&m| subsets - (1u64 << (n - m))).sum();
+    count.iter().map(|&m| (1u64 << n) - (1u64 << (n - m))).sum()
+}
+
+fn estimate(c: &Compact) -> u64 {
+    let n = c.n as u64;
+    if c.n > MAX_OBJECTS {
+        return u64::MAX;
+    }
+    let subsets = 1u64 << n;
+    let entries = state_entries(c);
     let max_layer = binom(n, n / 2);
     let words = c.k.div_ceil(64) as u64;
     subsets * (4 + 4 + 8) + entries * 8 + max_layer * (c.k as u64 * 8 + 1 + 16) + n * words * 8
@@ -401,8 +409,8 @@ pub fn solve(p: &Problem, opt: &DpOptions) -> Result<Solution, SolveError> {
                     if let Some(sub) = &sub {
                         rest = rest.max(sub.remaining(s as u64));
                     }
-                    t.lb_min = rest;
                     if s == 0 {
+                        t.lb_min = rest;
                         *live = rest < ub;
                         row.copy_from_slice(&c.start);
                         (t.expanded, t.pruned) = (u64::from(*live), u64::from(!*live));
@@ -411,7 +419,6 @@ pub fn solve(p: &Problem, opt: &DpOptions) -> Result<Solution, SolveError> {
                     let vals = &tab[lay.offsets[ls + i]..lay.offsets[ls + i + 1]];
                     lay.union(s, u);
                     row.fill(INF);
-                    t.lb_min = INF;
                     srcs.clear();
                     for_bits(u, |pos, b| {
                         let v = vals[pos];
@@ -425,7 +432,7 @@ pub fn solve(p: &Problem, opt: &DpOptions) -> Result<Solution, SolveError> {
                             srcs.push((v, b));
                         }
                     });
-                    if dominance && reorder {
+                    if reorder {
                         // Cheapest first, as they dominate most others. Sorting all of
                         // them costs more than it saves: put the few cheapest first.
                         let head = HEAD.min(srcs.len());
@@ -517,7 +524,6 @@ pub fn solve(p: &Problem, opt: &DpOptions) -> Result<Solution, SolveError> {
     if stats.timed_out {
         return Ok(incumbent(stats, frontier_lb));
     }
-    stats.layers_done = n;
 
     // Close with the end pose; lowest base wins ties.
     let full = ((1u64 << n) - 1) as u32;
@@ -707,7 +713,7 @@ mod tests {
             let b = solve(&p, &DpOptions::default()).unwrap();
             assert_eq!(a, b);
             assert!(a.cost <= local::solve(&p).cost);
-            // Without an incumbent to prune against the answer must be the same.
+            // With the weaker greedy incumbent (no local search) the answer must be the same.
             let no_prune = solve(
                 &p,
                 &DpOptions {
@@ -796,6 +802,8 @@ mod tests {
         let c = Compact::new(&p);
         let lay = Layout::new(&c);
         let states = *lay.offsets.last().unwrap() as u64;
+        // The closed-form count the estimate uses against the layout's enumeration.
+        assert_eq!(state_entries(&c), states);
         let s = solve(&p, &DpOptions::default()).unwrap();
         assert_eq!(s.stats.states, states);
         assert!(memory_estimate(&p) >= states * 8);

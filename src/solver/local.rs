@@ -5,6 +5,9 @@
 
 use super::{heuristic, unproven, Compact, Problem, Solution};
 
+/// Rounds of improvement the local search runs by default (it usually converges sooner).
+pub const DEFAULT_ROUNDS: usize = 100;
+
 /// The cheapest option per object for a fixed object order, and its cost.
 pub fn best_options(c: &Compact, order: &[usize]) -> (Vec<(usize, usize)>, f64) {
     if order.is_empty() {
@@ -112,5 +115,58 @@ pub fn improve(c: &Compact, seq: &[(usize, usize)], max_rounds: usize) -> Vec<(u
 /// The baseline followed by local search.
 pub fn solve(p: &Problem) -> Solution {
     let c = Compact::new(p);
-    unproven(&c, &improve(&c, &heuristic::baseline_compact(&c), 100))
+    unproven(
+        &c,
+        &improve(&c, &heuristic::baseline_compact(&c), DEFAULT_ROUNDS),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testutil::{random_problem, Lcg};
+    use super::*;
+
+    /// The cheapest choice of options for a fixed order by trying every combination.
+    fn enumerate_options(c: &Compact, order: &[usize]) -> f64 {
+        let counts: Vec<usize> = order.iter().map(|&m| c.options[m].len()).collect();
+        let mut pick = vec![0usize; order.len()];
+        let mut best = f64::INFINITY;
+        loop {
+            let seq: Vec<(usize, usize)> =
+                order.iter().copied().zip(pick.iter().copied()).collect();
+            best = best.min(c.cost_of(&seq));
+            // Odometer over the option indices.
+            let mut i = 0;
+            while i < pick.len() && pick[i] + 1 == counts[i] {
+                pick[i] = 0;
+                i += 1;
+            }
+            if i == pick.len() {
+                return best;
+            }
+            pick[i] += 1;
+        }
+    }
+
+    #[test]
+    fn best_options_is_the_cheapest_choice_for_its_order() {
+        let mut r = Lcg::new(77);
+        for seed in 0..500u64 {
+            let n = 1 + (seed % 5) as usize;
+            let c = Compact::new(&random_problem(seed, n, 2 + (seed % 6) as usize));
+            // A random order of the objects (Fisher-Yates).
+            let mut order: Vec<usize> = (0..n).collect();
+            for i in (1..n).rev() {
+                order.swap(i, r.below(i as u64 + 1) as usize);
+            }
+            let (seq, cost) = best_options(&c, &order);
+            assert_eq!(seq.iter().map(|s| s.0).collect::<Vec<_>>(), order);
+            assert_eq!(
+                c.cost_of(&seq),
+                cost,
+                "seed {seed}: reported cost is not the sequence's"
+            );
+            assert_eq!(cost, enumerate_options(&c, &order), "seed {seed}");
+        }
+    }
 }

@@ -176,8 +176,6 @@ pub struct Compact {
     pub n: usize,
     /// Number of compact bases.
     pub k: usize,
-    /// Original base index of each compact base (ascending).
-    pub base_of: Vec<usize>,
     pub start: Vec<f64>,
     /// `k * k`, row-major.
     pub nav: Vec<f64>,
@@ -192,6 +190,7 @@ impl Compact {
         for a in &p.actions {
             used[a.base] = true;
         }
+        // Original base index of each compact base (ascending).
         let base_of: Vec<usize> = (0..p.num_bases).filter(|&b| used[b]).collect();
         let mut index = vec![usize::MAX; p.num_bases];
         for (c, &b) in base_of.iter().enumerate() {
@@ -226,7 +225,6 @@ impl Compact {
                 .end_nav
                 .as_ref()
                 .map(|e| base_of.iter().map(|&b| e[b]).collect()),
-            base_of,
             nav,
             options,
         }
