@@ -29,6 +29,8 @@ def atomic_write(
     try:
         f: IO[Any]
         with os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", encoding="utf-8") as f:
+            # mkstemp makes the file private (0600); give it the mode open() would.
+            os.fchmod(f.fileno(), _new_file_mode())
             write(f)
             f.flush()
             os.fsync(f.fileno())
@@ -40,6 +42,13 @@ def atomic_write(
         Path(tmp).unlink(missing_ok=True)
         raise
     return target
+
+
+def _new_file_mode() -> int:
+    """0666 less the process's umask (which can only be read by setting it: set it back)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
 
 
 def _cannot_write(target: Path, exc: OSError) -> UserInputError:
