@@ -212,6 +212,48 @@ def triangle_sample(lam: float, phi: float, n: int = 200_000) -> dict[str, float
     }
 
 
+def triangle_full(lam: float, phi: float) -> dict[str, float]:
+    """Every K^3 triple of the unclosed matrix, and what the min-plus closure changes."""
+    from tableclear.costs.problem import compute_costs
+    from tableclear.scene import random_scene
+
+    raw = compute_costs(random_scene(0), lam=lam, phi_deg=phi, close_nav=False).nav
+    closed = compute_costs(random_scene(0), lam=lam, phi_deg=phi, close_nav=True).nav
+    k = len(raw)
+    violated, worst = 0, 0.0
+    for j in range(k):  # one intermediate pose at a time keeps memory at K^2
+        excess = raw - (raw[:, j, None] + raw[None, j, :])
+        violated += int((excess > 1e-9).sum())
+        worst = max(worst, float(excess.max()))
+    drop = raw - closed
+    return {
+        "K": k,
+        "violated_fraction": violated / k**3,
+        "max_violation_s": worst,
+        "dropped_fraction": float((drop > 1e-9).mean()),
+        "max_drop_s": float(drop.max()),
+    }
+
+
+def docking(lam: float, phi: float) -> dict[str, float]:
+    """How many of the scene's candidate base poses need a docking drive, and how long."""
+    from tableclear.costs.navigation import NavWorld
+    from tableclear.costs.problem import compute_costs
+    from tableclear.scene import random_scene
+
+    scene = random_scene(0)
+    c = compute_costs(scene, lam=lam, phi_deg=phi)
+    _, length, navigable = NavWorld.of(scene, c.robot).docking(c.bases)
+    docked = length[length > 0]
+    return {
+        "K": len(c.bases),
+        "navigable_fraction": float(navigable.mean()),
+        "docking_fraction": float((length > 0).mean()),
+        "median_drive_m": float(np.median(docked)) if len(docked) else 0.0,
+        "longest_drive_m": float(docked.max()) if len(docked) else 0.0,
+    }
+
+
 def main() -> None:
     if len(sys.argv) > 1 and sys.argv[1].startswith("--") and sys.argv[1] != "--quick":
         cmd, args = sys.argv[1], sys.argv[2:]
@@ -224,6 +266,10 @@ def main() -> None:
             res = dict(option_a(float(args[0]), float(args[1])))
         elif cmd == "--triangle":
             res = dict(triangle_sample(float(args[0]), float(args[1])))
+        elif cmd == "--triangle-full":
+            res = dict(triangle_full(float(args[0]), float(args[1])))
+        elif cmd == "--docking":
+            res = dict(docking(float(args[0]), float(args[1])))
         else:
             import tableclear
 
@@ -242,10 +288,14 @@ def main() -> None:
     print(f"launcher RSS (a floor under every child's peak RSS figure): {_peak_rss_gib():.3f} GiB")
     print(f"load average at start: {os.getloadavg()[0]:.2f}")
     print("scene: random_scene(0), 5 objects, table 1.6 x 0.9 x 0.75 m\n")
-    print("== targets (warm cache: median of 5; cold: median of 3, fresh cache each) ==")
+    cold_n = 1 if quick else 3
+    print(
+        f"== targets (warm cache: median of 5; cold: {'one run' if quick else 'median of 3'}, "
+        "fresh cache each) =="
+    )
     results = {}
     for (lam, phi), target in TARGETS.items():
-        r = _child(lam, phi, 5, 1 if quick else 3)
+        r = _child(lam, phi, 5, cold_n)
         results[(lam, phi)] = r
         ok = "OK" if r["warm_median_s"] <= target and r["peak_rss_gib"] <= 4.0 else "MISSED"
         st = ", ".join(f"{k} {v:.3f}" for k, v in r["stages_median_s"].items() if k != "total")
@@ -281,14 +331,34 @@ def main() -> None:
         f"{tri['triples']} random triples: {tri['violated_fraction'] * 100:.3f}% violate it, by at most "
         f"{tri['max_violation_s']:.2f} s (median violation {tri['median_violation_s']:.2f} s)"
     )
+    full = _run("--triangle-full", "0.25", "45")
+    print(
+        f"every triple at λ=0.25, φ=45° (K={full['K']}): {full['violated_fraction']:.1e} of the "
+        f"K^3 triples violate it, by at most {full['max_violation_s']:.2f} s; the min-plus "
+        f"closure lowers {full['dropped_fraction'] * 100:.2f}% of the entries, by at most "
+        f"{full['max_drop_s']:.2f} s"
+    )
+    print("\n== docking (λ=0.1, φ=22.5°) ==")
+    d = _run("--docking", "0.1", "22.5")
+    print(
+        f"K={d['K']}: {d['navigable_fraction'] * 100:.0f}% navigable, "
+        f"{d['docking_fraction'] * 100:.0f}% need a docking drive (median "
+        f"{d['median_drive_m']:.2f} m, longest {d['longest_drive_m']:.2f} m)"
+    )
     if quick:
         return
-    print("\n== growth as λ shrinks (φ = 45°, the paper's Fig. 7 left) ==")
-    print(f"{'λ (m)':>7} {'K':>7} {'warm (s)':>9} {'cold (s)':>9} {'RSS (GiB)':>10}")
+    print(
+        "\n== growth as λ shrinks (φ = 45°, the paper's Fig. 7 left; warm: median of 5, "
+        "cold: one run) =="
+    )
+    print(
+        f"{'λ (m)':>7} {'K':>7} {'warm (s)':>9} {'cold (s)':>9} {'RSS (GiB)':>10} {'reachable':>10}"
+    )
     for lam, phi in GROWTH:
         r = _child(lam, phi, 5, 1)
         print(
-            f"{lam:>7g} {r['K']:>7} {r['warm_median_s']:>9.3f} {r['cold_median_s']:>9.3f} {r['peak_rss_gib']:>10.2f}"
+            f"{lam:>7g} {r['K']:>7} {r['warm_median_s']:>9.3f} {r['cold_median_s']:>9.3f} "
+            f"{r['peak_rss_gib']:>10.2f} {r['reachable']:>8}/5"
         )
 
 

@@ -6,7 +6,7 @@ Also prints the leg breakdown of the median and the fastest pick.
 
 from __future__ import annotations
 
-import sys
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +23,9 @@ def main() -> None:
     from tableclear.robot import default_robot
     from tableclear.scene import random_scene
 
-    out = Path(sys.argv[1] if len(sys.argv) > 1 else "docs/grasp_times.png")
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("out", nargs="?", type=Path, default=Path("docs/grasp_times.png"))
+    out = ap.parse_args().out
     times, best = [], []
     for seed in range(20):
         c = compute_costs(random_scene(seed))
@@ -47,8 +49,14 @@ def main() -> None:
     fig.savefig(out)
     print(f"wrote {out}: {out.stat().st_size / 1024:.0f} KiB")
     q = np.percentile(t, [0, 5, 50, 95, 100])
-    print("all actions: min {:.2f}, p5 {:.2f}, median {:.2f}, p95 {:.2f}, max {:.2f} s".format(*q))
-    print(f"best per object: median {np.median(best):.2f} s, min {np.min(best):.2f} s")
+    print(
+        f"all actions (n = {len(t)}): "
+        + "min {:.2f}, p5 {:.2f}, median {:.2f}, p95 {:.2f}, max {:.2f} s".format(*q)
+    )
+    print(
+        f"best per object (n = {len(best)}): median {np.median(best):.2f} s, "
+        f"min {np.min(best):.2f} s, max {np.max(best):.2f} s"
+    )
     c = compute_costs(random_scene(0))
     timer = GraspTimer.of(default_robot())
     # Re-derive the chosen branch's legs for the fastest and the median action of scene 0.

@@ -45,9 +45,9 @@ pub struct DpOptions {
     /// Dominance between states of one subset: `None` decides by size, `Some(true)`
     /// computes the triangle slack whatever the size, `Some(false)` disables it.
     pub dominance: Option<bool>,
-    /// Also apply the subset-dependent bound ([`SubsetBound`]). It prunes more (a third
-    /// fewer relaxations on 20kroA100) but costs about `options * |R|` per subset, which
-    /// measured slower on every benchmark instance, hence off by default.
+    /// Also apply the subset-dependent bound ([`SubsetBound`]). It prunes more but costs
+    /// about `options * |R|` per subset; off by default, as it did not pay for itself in
+    /// one-off trials (no benchmark in `benchmarks/` times it).
     pub subset_bound: bool,
 }
 

@@ -7,8 +7,8 @@ computes. For rest-to-rest moves Ruckig's synchronised duration is the largest o
 single-axis minimum times (any joint can be slowed to any longer duration), and each of those
 has a closed form, the classic seven-phase S-curve. We evaluate that closed form vectorised
 over every candidate and IK branch, and check it against Ruckig itself in the tests
-(:func:`ruckig_leg_time`); calling Ruckig from Python costs tens of µs per leg, which would
-dominate fine grids.
+(:func:`ruckig_leg_time`); one Ruckig call from Python per leg would dominate fine grids
+(the naive baseline of ``benchmarks/costs.py`` makes those calls).
 
 The approach pre-grasp → grasp is one joint move: with phase synchronisation the joints move
 along a straight line in joint space, and the reachability stage rejects branches whose TCP

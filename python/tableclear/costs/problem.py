@@ -398,8 +398,8 @@ def problem_dict(costs: CostModel, include_nav: bool = True) -> dict[str, Any]:
 def write_problem(costs: CostModel, path: str | Path) -> Path:
     """Write the problem JSON atomically, streaming the navigation matrix row by row.
 
-    A K×K matrix as nested Python lists costs ~30 bytes per entry; streaming keeps the memory
-    at one row (K = 10 000 would otherwise need several GB).
+    A K×K matrix as nested Python lists holds a float object and a list slot per entry
+    (tens of bytes, against numpy's 8); streaming keeps that overhead at one row.
     """
     marker = "__nav_rows__"
     head = problem_dict(costs, include_nav=False)
