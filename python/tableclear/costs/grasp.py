@@ -18,6 +18,7 @@ strays from the straight Cartesian approach by more than a tolerance (see
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,6 +88,10 @@ class GraspTimer:
         (T, 6) IK branches of the tray release pose (representations nearest home).
     tray_home_time
         (T,) time of the leg tray → home for each tray branch, s.
+    v, a, j
+        (6,) joint speed, acceleration and jerk limits.
+    lower, upper
+        (6,) joint position limits, rad.
     """
 
     robot: RobotModel
@@ -135,8 +140,9 @@ class GraspTimer:
         assert out is not None
         return out
 
-    @property
+    @functools.cached_property
     def _groups(self) -> list[tuple[list[int], tuple[float, float, float]]]:
+        # Joints with equal limits, found once per timer (leg() runs per batch of moves).
         groups: dict[tuple[float, float, float], list[int]] = {}
         for i in range(6):
             groups.setdefault((float(self.v[i]), float(self.a[i]), float(self.j[i])), []).append(i)

@@ -31,11 +31,9 @@ from shapely.geometry import MultiPoint, Polygon
 from shapely.geometry.polygon import orient
 
 from tableclear import _core
-from tableclear.geometry import FloatArray
+from tableclear.geometry import BoolArray, FloatArray
 from tableclear.robot.model import RobotModel
 from tableclear.scene.schema import Scene
-
-BoolArray = npt.NDArray[np.bool_]
 
 MAX_DOCK = 3.0
 """Longest straight docking drive considered, m."""

@@ -26,7 +26,7 @@ from tableclear import _core
 from tableclear._core import __version__
 from tableclear._io import atomic_write
 from tableclear.costs.navigation import NavWorld, navigation_costs
-from tableclear.geometry import FloatArray, pose_to_list
+from tableclear.geometry import FloatArray, IntArray, pose_to_list
 from tableclear.planning.problem import PROBLEM_FORMAT, Action, Problem
 from tableclear.reachability.cache import NpzCache
 from tableclear.reachability.candidates import GraspCandidates, GridSpec, grasp_candidates
@@ -36,8 +36,6 @@ from tableclear.scene.schema import Scene
 
 NAV_CLOSURE_MAX = 1000
 """Largest K for which the navigation matrix gets its min-plus closure (O(K^3))."""
-
-IntArray = npt.NDArray[np.int64]
 
 
 @dataclass(frozen=True)

@@ -19,16 +19,13 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 
 from tableclear.costs.problem import CostModel
-from tableclear.geometry import FloatArray
+from tableclear.geometry import FloatArray, IntArray
 from tableclear.planning import Plan, Problem
 from tableclear.planning.problem import Action
 from tableclear.reachability.candidates import grasp_candidates
 from tableclear.scene.library import ObjectLibrary, default_library
-
-IntArray = npt.NDArray[np.int64]
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from tableclear import _core
 from tableclear.planning.problem import Action, Problem
 
 
@@ -70,8 +71,7 @@ def table_problem(
     nav *= 1.0 + 0.1 * rng.random((num_bases, num_bases))
     np.fill_diagonal(nav, 0.0)
     # The robot may drive through other poses, so times are their own shortest paths.
-    for m in range(num_bases):
-        np.minimum(nav, nav[:, m, None] + nav[None, m, :], out=nav)
+    nav = _core.min_plus_closure(nav)
     sx, sy, sth = 0.0, -h / 2 - 2.0, np.pi / 2
     start = cost(sx, sy, sth, bx, by, heading)
     end = cost(sx, sy, sth + np.pi, bx, by, heading + np.pi) if with_end else None

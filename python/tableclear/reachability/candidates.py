@@ -30,14 +30,12 @@ import numpy.typing as npt
 
 from tableclear.costs.grasp import GraspTimer, nearest_equivalent
 from tableclear.errors import UserInputError
-from tableclear.geometry import FloatArray, invert, planar_matrix
+from tableclear.geometry import FloatArray, IntArray, invert, planar_matrix
 from tableclear.reachability.cache import NpzCache, hash_key
 from tableclear.reachability.collision import CapsuleModel, dh_frames
 from tableclear.robot.kinematics import ArmKinematics
 from tableclear.robot.model import RobotModel
 from tableclear.scene.schema import Table
-
-IntArray = npt.NDArray[np.int64]
 
 MAX_JOINT_STEP = 1.0
 """Largest joint change (rad) allowed between grasp and pre-grasp or lift in one branch; a
@@ -324,8 +322,7 @@ class CandidateEvaluator:
         qp, vp = both.q[:n], both.valid[:n]
         ql, vl = both.q[n:], both.valid[n:]
 
-        arm = self.robot.arm
-        lo, hi = np.asarray(arm.lower), np.asarray(arm.upper)
+        lo, hi = self.timer.lower, self.timer.upper
         # Work on the (row, slot) pairs where all three poses have that branch.
         pr, ps = np.nonzero(vg & vp & vl)
         qp2 = nearest_equivalent(qp[pr, ps], self.timer.home, lo, hi)

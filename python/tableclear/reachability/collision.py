@@ -13,10 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from tableclear import _core
-from tableclear.geometry import FloatArray
+from tableclear.geometry import BoolArray, FloatArray
 from tableclear.robot.model import RobotModel
-
-BoolArray = np.ndarray[tuple[int, ...], np.dtype[np.bool_]]
 
 _ALPHA = np.array([np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0])
 

@@ -8,10 +8,8 @@ import numpy as np
 
 from tableclear import _core
 from tableclear.errors import UserInputError
-from tableclear.geometry import FloatArray
+from tableclear.geometry import BoolArray, FloatArray
 from tableclear.robot.model import ArmSpec, RobotModel
-
-BoolArray = np.ndarray[tuple[int, ...], np.dtype[np.bool_]]
 
 
 @dataclass(frozen=True)
