@@ -19,7 +19,6 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _machine import machine, median_time
 from tableclear import _core
 from tableclear.robot import ArmKinematics, default_robot
-from tableclear.robot.kinematics import IkSolutions
 
 
 def main() -> None:
@@ -48,17 +47,6 @@ def main() -> None:
     print(
         f"batch IK into reused outputs (ik(..., out=)): median of 5: {reused * 1e3:.1f} ms "
         f"-> {n / reused / 1e6:.2f} M targets/s"
-    )
-
-    def zeroed_pages() -> None:
-        # Fresh outputs the way the core allocated them before (calloc: 4 KiB zero pages
-        # faulted in one by one), where NumPy's np.empty asks for huge pages.
-        kin.ik(targets, out=IkSolutions(np.zeros((n, 8, 6)), np.zeros((n, 8), dtype=bool)))
-
-    zeroed = median_time(zeroed_pages, runs=5)
-    print(
-        f"batch IK into fresh zeroed 4 KiB pages (np.zeros outputs): median of 5: "
-        f"{zeroed * 1e3:.1f} ms -> {n / zeroed / 1e6:.2f} M targets/s"
     )
 
     # The same batch through the core with each instruction set, into reused outputs.

@@ -152,9 +152,8 @@ fn ur_ik<'py>(
             &copied
         }
     };
-    // Outputs come from NumPy's allocator, which asks the kernel for huge pages on large
-    // arrays; zeroed 4 KiB pages faulted in one by one are slower (benchmarks/ik.py times
-    // both). They start uninitialised; the solver writes every element.
+    // Outputs come from NumPy's allocator (which asks the kernel for huge pages on large
+    // arrays), uninitialised like np.empty: the solver writes every element.
     // SAFETY: the arrays are new and not yet visible to Python; only MaybeUninit views of
     // their buffers are written below, and every element is written before they are returned.
     let q_arr = unsafe { PyArray3::<f64>::new(py, [n, MAX_SOLUTIONS, 6], false) };
