@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
+import pytest
 from hypothesis import settings
 
 # CI runs more examples; the profile is chosen by the CI environment variable that .ci/run sets.
@@ -19,3 +21,9 @@ def pytest_configure(config: object) -> None:
         import tempfile
 
         os.environ["TABLECLEAR_CACHE_DIR"] = tempfile.mkdtemp(prefix="tableclear-test-cache-")
+
+
+@pytest.fixture
+def private_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An empty reachability cache for one test, so that it computes rather than reads."""
+    monkeypatch.setenv("TABLECLEAR_CACHE_DIR", str(tmp_path / "cache"))

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -15,10 +13,8 @@ from tableclear.robot import default_robot
 from tableclear.robot.model import RobotModel
 from tableclear.scene import random_scene
 
-
-@pytest.fixture(autouse=True)
-def _private_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("TABLECLEAR_CACHE_DIR", str(tmp_path / "cache"))
+# Each test computes reachability afresh rather than reading an earlier test's cache.
+pytestmark = pytest.mark.usefixtures("private_cache")
 
 
 joint = st.floats(-6.0, 6.0, allow_nan=False)

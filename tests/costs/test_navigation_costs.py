@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,10 +15,8 @@ from tableclear.costs.problem import compute_costs
 from tableclear.robot import default_robot
 from tableclear.scene import Room, Scene, random_scene
 
-
-@pytest.fixture(autouse=True)
-def _private_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("TABLECLEAR_CACHE_DIR", str(tmp_path / "cache"))
+# Each test computes reachability afresh rather than reading an earlier test's cache.
+pytestmark = pytest.mark.usefixtures("private_cache")
 
 
 def _scene_with_obstacle(seed: int) -> Scene:

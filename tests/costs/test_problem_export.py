@@ -13,10 +13,8 @@ import pytest
 from tableclear.costs.problem import compute_costs, problem_dict, write_problem
 from tableclear.scene import random_scene
 
-
-@pytest.fixture(autouse=True)
-def _private_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("TABLECLEAR_CACHE_DIR", str(tmp_path / "cache"))
+# Each test computes reachability afresh rather than reading an earlier test's cache.
+pytestmark = pytest.mark.usefixtures("private_cache")
 
 
 def test_problem_fields_and_shapes(tmp_path: Path) -> None:

@@ -12,6 +12,7 @@ import pytest
 
 from tableclear import check_plan, plan_scene, random_scene
 from tableclear.geometry import planar_matrix
+from ur5e_oracle import oracle_fk
 
 
 @pytest.mark.parametrize("seed", [0, 3])
@@ -30,23 +31,10 @@ def test_steps_name_objects_once_and_reach_their_grasps() -> None:
     sp = plan_scene(random_scene(5))
     ids = [s.object_id for s in sp.steps]
     assert sorted(ids + sp.unreachable) == sorted(o.id for o in sp.scene.objects)
-    # Independent forward model: the standard-DH product written out here.
-    a = [0.0, -0.425, -0.3922, 0.0, 0.0, 0.0]
-    d = [0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996]
-    al = [np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0]
     robot = sp.costs.robot
     for s in sp.steps:
-        t = planar_matrix(*s.base) @ robot.T_base_arm
-        for qi, ai, di, ali in zip(s.q, a, d, al, strict=True):
-            ct, st, ca, sa = np.cos(qi), np.sin(qi), np.cos(ali), np.sin(ali)
-            t = t @ np.array(
-                [
-                    [ct, -st * ca, st * sa, ai * ct],
-                    [st, ct * ca, -ct * sa, ai * st],
-                    [0, sa, ca, di],
-                    [0, 0, 0, 1],
-                ]
-            )
+        # Independent forward model (tests/ur5e_oracle.py), not the Rust core.
+        t = planar_matrix(*s.base) @ robot.T_base_arm @ oracle_fk(s.q)
         t = t @ robot.T_flange_tcp
         np.testing.assert_allclose(t, sp.costs.action_T_world_tcp[s.action], atol=1e-6)
     assert len(sp.paths()) >= 1

@@ -27,34 +27,10 @@ from tableclear.scene import (
     default_library,
     random_scene,
 )
+from ur5e_oracle import oracle_fk
 
-
-@pytest.fixture(autouse=True)
-def _private_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("TABLECLEAR_CACHE_DIR", str(tmp_path / "cache"))
-
-
-# -- an independent forward model, written from UR's DH table (not the Rust core) -----------
-UR5E_DH = {  # a, d, alpha per joint (Universal Robots, UR5e DH parameters)
-    "a": [0.0, -0.425, -0.3922, 0.0, 0.0, 0.0],
-    "d": [0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996],
-    "alpha": [np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0],
-}
-
-
-def _fk(q: list[float]) -> np.ndarray:
-    t = np.eye(4)
-    for th, a, d, al in zip(q, UR5E_DH["a"], UR5E_DH["d"], UR5E_DH["alpha"], strict=True):
-        ct, st_, ca, sa = np.cos(th), np.sin(th), np.cos(al), np.sin(al)
-        t = t @ np.array(
-            [
-                [ct, -st_ * ca, st_ * sa, a * ct],
-                [st_, ct * ca, -ct * sa, a * st_],
-                [0, sa, ca, d],
-                [0, 0, 0, 1],
-            ]
-        )
-    return t
+# Each test computes reachability afresh rather than reading an earlier test's cache.
+pytestmark = pytest.mark.usefixtures("private_cache")
 
 
 def _pose(v: list[float]) -> np.ndarray:
@@ -86,7 +62,7 @@ def _check_exact(problem: dict[str, Any]) -> None:
                 [0, 0, 0, 1],
             ]
         )
-        got = T_world_base @ mount @ _fk(act["q"]) @ tcp
+        got = T_world_base @ mount @ oracle_fk(act["q"]) @ tcp
         want = _pose(act["grasp_pose"])
         assert np.linalg.norm(got[:3, 3] - want[:3, 3]) < 1e-3
         assert np.abs(got[:3, :3] - want[:3, :3]).max() < 1e-3
@@ -229,12 +205,12 @@ def test_prefilter_drops_no_reachable_grid_pose() -> None:
     assert set(reach) <= kept
 
 
-def test_numpy_dh_frames_match_the_rust_fk() -> None:
+def test_numpy_dh_frames_match_the_rustoracle_fk() -> None:
     rob = default_robot()
     q = np.random.default_rng(0).uniform(-np.pi, np.pi, (50, 6))
     frames = dh_frames(rob.arm.dh.array(), q)
     np.testing.assert_allclose(frames[:, 6], ArmKinematics.of(rob).fk(q), atol=1e-12)
-    np.testing.assert_allclose(frames[:, 6], np.stack([_fk(list(v)) for v in q]), atol=1e-12)
+    np.testing.assert_allclose(frames[:, 6], np.stack([oracle_fk(list(v)) for v in q]), atol=1e-12)
 
 
 def test_capsule_box_test_hits_and_misses() -> None:

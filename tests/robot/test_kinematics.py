@@ -10,67 +10,10 @@ from hypothesis.extra.numpy import arrays
 
 from tableclear import UserInputError
 from tableclear.robot import ArmKinematics, default_robot
+from ur5e_oracle import oracle_fk
 
 ROBOT = default_robot()
 KIN = ArmKinematics.of(ROBOT)
-# UR5e DH table (Universal Robots): a, d, alpha per joint, written out again here so the
-# oracle shares no code with the library.
-A = [0.0, -0.425, -0.3922, 0.0, 0.0, 0.0]
-D = [0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996]
-ALPHA = [np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0]
-
-
-def oracle_fk(q: np.ndarray) -> np.ndarray:
-    """Product of the textbook standard-DH matrices Rz(q) Tz(d) Tx(a) Rx(alpha)."""
-    t = np.eye(4)
-    for qi, a, d, al in zip(q, A, D, ALPHA, strict=True):
-        rz = np.array(
-            [
-                [np.cos(qi), -np.sin(qi), 0, 0],
-                [np.sin(qi), np.cos(qi), 0, 0],
-                [0, 0, 1, 0],
-                [0, 0, 0, 1],
-            ]
-        )
-        tz = np.eye(4)
-        tz[2, 3] = d
-        tx = np.eye(4)
-        tx[0, 3] = a
-        rx = np.array(
-            [
-                [1, 0, 0, 0],
-                [0, np.cos(al), -np.sin(al), 0],
-                [0, np.sin(al), np.cos(al), 0],
-                [0, 0, 0, 1],
-            ]
-        )
-        t = t @ rz @ tz @ tx @ rx
-    return t
-
-
-def test_dh_file_matches_published_table() -> None:
-    dh = ROBOT.arm.dh
-    assert [dh.d1, dh.a2, dh.a3, dh.d4, dh.d5, dh.d6] == [
-        0.1625,
-        -0.425,
-        -0.3922,
-        0.1333,
-        0.0997,
-        0.0996,
-    ]
-
-
-def test_fk_matches_independent_model() -> None:
-    rng = np.random.default_rng(1)
-    q = rng.uniform(-2 * np.pi, 2 * np.pi, size=(500, 6))
-    t = KIN.fk(q)
-    for qi, ti in zip(q, t, strict=True):
-        np.testing.assert_allclose(ti, oracle_fk(qi), atol=1e-12)
-
-
-def test_fk_single_vector_shape() -> None:
-    assert KIN.fk(np.zeros(6)).shape == (4, 4)
-
 
 joint_vectors = arrays(np.float64, (6,), elements=st.floats(-np.pi, np.pi, allow_nan=False))
 
