@@ -110,3 +110,15 @@ def test_breakdown_sums_to_the_chain_time() -> None:
     total, tray = timer.chain(qp, qg, ql)
     parts = timer.breakdown(qp, qg, ql, int(tray))
     assert sum(parts.values()) == pytest.approx(float(total))
+    # And each leg against Ruckig itself, the independent reference.
+    qt = timer.tray_q[int(tray)]
+    legs = {
+        "home_to_pregrasp": (timer.home, qp),
+        "approach": (qp, qg),
+        "lift": (qg, ql),
+        "to_tray": (ql, qt),
+        "to_home": (qt, timer.home),
+    }
+    for name, (q0, q1) in legs.items():
+        assert parts[name] == pytest.approx(ruckig_leg_time(rob, q0, q1), rel=1e-6), name
+    assert parts["close"] == rob.gripper.close_time and parts["open"] == rob.gripper.open_time

@@ -99,6 +99,14 @@ def test_closure_only_lowers_entries(seed: int) -> None:
     assert (closed.nav <= raw.nav + 1e-12).all()
     assert (closed.start_nav <= raw.start_nav + 1e-12).all()
     assert np.array_equal(raw.bases, closed.bases)
+    # Against a plain Floyd-Warshall of the raw matrix with the start as an extra row.
+    k = len(raw.bases)
+    full = np.zeros((k + 1, k + 1))
+    full[:k, :k], full[k, :k], full[:k, k] = raw.nav, raw.start_nav, np.inf
+    for m in range(k + 1):
+        full = np.minimum(full, full[:, m, None] + full[None, m, :])
+    np.testing.assert_allclose(closed.nav, full[:k, :k], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(closed.start_nav, full[k, :k], rtol=0, atol=1e-9)
 
 
 def test_nav_time_lower_bound_by_straight_line_distance() -> None:
