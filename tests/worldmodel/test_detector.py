@@ -43,6 +43,11 @@ def test_entry_parameter_matches_dense_sampling(seed: int) -> None:
             if np.isinf(first):
                 # Tangent grazes can be missed by sampling but must then be (near) empty.
                 assert np.isinf(t_enter[s, k]) or t_enter[s, k] > 0
+                if np.isfinite(t_enter[s, k]):
+                    # A hit the samples missed is a chord shorter than one step (convex
+                    # shapes): one step past its entry the ray is outside again.
+                    past = origin + (t_enter[s, k] + 1.0 / 4000) * (targets[k] - origin)
+                    assert not _inside(shapes, past[None])[0, s]
             else:
                 assert abs(t_enter[s, k] - first) <= 1.0 / 4000 + 1e-9
 
