@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tableclear.errors import UserInputError
-from tableclear.geometry import FloatArray
+from tableclear.geometry import FloatArray, wrap_angle
 from tableclear.planning.plan import Plan, Step
 from tableclear.planning.problem import Problem
 from tableclear.scene.schema import Table
@@ -114,11 +114,6 @@ class EdgeFrame:
         return np.array([tx + c * px - s * py, ty + s * px + c * py])
 
 
-def _wrap(a: FloatArray) -> FloatArray:
-    out: FloatArray = np.abs(np.mod(a + np.pi, 2 * np.pi) - np.pi)
-    return out
-
-
 def naive_plan(
     problem: Problem,
     bases: FloatArray,
@@ -167,7 +162,7 @@ def naive_plan(
     # The stop owning each base: nearest along the walk; past the last stop it wraps to 0.
     stop_of = np.rint(clockwise / q).astype(np.int64) % n_stops
     facing = np.arctan2(foot[:, 1] - bases[:, 1], foot[:, 0] - bases[:, 0])
-    misalign = np.round(_wrap(bases[:, 2] - facing), 9)
+    misalign = np.round(np.abs(wrap_angle(bases[:, 2] - facing)), 9)
 
     # Cheapest action per (base, object): other grasps there are dominated.
     best: dict[int, dict[int, int]] = {}

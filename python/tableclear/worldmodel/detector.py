@@ -21,7 +21,7 @@ from scipy.spatial.transform import Rotation
 
 from tableclear._files import read_yaml, validate_file_data
 from tableclear.errors import UserInputError
-from tableclear.geometry import FloatArray
+from tableclear.geometry import FloatArray, planar_matrix
 from tableclear.scene.library import ObjectLibrary, default_library
 from tableclear.scene.schema import Scene
 from tableclear.worldmodel.rig import Camera, CameraRig
@@ -192,9 +192,9 @@ class SimulatedDetector:
             if oc.shape == "cylinder":
                 # A cylinder's yaw is unobservable: the estimator reports an arbitrary one.
                 yaw = rng.uniform(-np.pi, np.pi)
-                R_world_object[j] = R_world_object[j] @ _rot_z(yaw)
+                R_world_object[j] = R_world_object[j] @ planar_matrix(0.0, 0.0, yaw)[:3, :3]
             elif flip[j]:
-                R_world_object[j] = R_world_object[j] @ _rot_z(np.pi)
+                R_world_object[j] = R_world_object[j] @ planar_matrix(0.0, 0.0, np.pi)[:3, :3]
         # False positives: spurious detections anywhere on the table top.
         n_fp = int(rng.poisson(prm.false_positives_per_frame))
         if n_fp:
@@ -210,7 +210,15 @@ class SimulatedDetector:
             fp_world = (local @ self.scene.table.T_world_table.T)[:, :3]
             p_world = np.vstack([p_world, fp_world])
             R_world_object = np.concatenate(
-                [R_world_object, np.array([_rot_z(a) for a in rng.uniform(-np.pi, np.pi, n_fp)])]
+                [
+                    R_world_object,
+                    np.array(
+                        [
+                            planar_matrix(0.0, 0.0, a)[:3, :3]
+                            for a in rng.uniform(-np.pi, np.pi, n_fp)
+                        ]
+                    ),
+                ]
             )
             classes += [self._classes[int(c)] for c in rng.integers(len(self._classes), size=n_fp)]
             scores = np.concatenate(
@@ -240,8 +248,3 @@ class SimulatedDetector:
             q_camera[keep],
             cov[keep],
         )
-
-
-def _rot_z(yaw: float) -> FloatArray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

@@ -20,7 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 from tableclear._files import read_yaml, validate_file_data
 from tableclear.errors import UserInputError
 from tableclear.geometry import FloatArray, invert, pose_matrix
-from tableclear.scene.schema import RobotStart, Room, Table
+from tableclear.scene.schema import QUATERNION_TOLERANCE, RobotStart, Room, Table
 
 RIG_FORMAT = "tableclear-cameras/1"
 
@@ -87,7 +87,7 @@ class CameraPose(_Model):
             raise ValueError("give exactly one of 'orientation' (qx, qy, qz, qw) or 'look_at'")
         if self.orientation is not None:
             n = float(np.linalg.norm(self.orientation))
-            if abs(n - 1.0) > 1e-3:
+            if abs(n - 1.0) > QUATERNION_TOLERANCE:
                 raise ValueError(f"orientation must be a unit quaternion, got norm {n:.6g}")
         if self.look_at is not None:
             d = np.subtract(self.look_at, self.position)

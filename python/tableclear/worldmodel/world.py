@@ -17,6 +17,7 @@ from tableclear.geometry import (
     FloatArray,
     invert,
     matrix_to_quat,
+    planar_matrix,
     quat_from_yaw,
     quat_to_matrix,
     yaw_of_matrix,
@@ -227,9 +228,7 @@ class WorldModel:
         q = an.quat[row]
         if self.library[class_name].shape == "box" and not np.isnan(q).any():
             yaw = yaw_of_matrix(quat_to_matrix(q))
-        t = np.eye(4)
-        c, s = np.cos(yaw), np.sin(yaw)
-        t[:2, :2] = [[c, -s], [s, c]]
+        t = planar_matrix(0.0, 0.0, yaw)
         t[:3, 3] = an.pos[row]
         return t
 
