@@ -32,6 +32,7 @@ from tableclear._io import atomic_write_text
 from tableclear.costs.problem import compute_costs, to_problem
 from tableclear.errors import UserInputError
 from tableclear.experiments.naive import DEFAULT_STEP, naive_plan
+from tableclear.geometry import FloatArray
 from tableclear.planning import Plan, check_plan, solve
 from tableclear.reachability.cache import NpzCache
 from tableclear.reachability.candidates import grid_problems
@@ -64,6 +65,12 @@ CSV_COLUMNS = (
 N_BOOTSTRAP = 10_000
 # Slack for comparing costs of different solvers: they sum the same floats in other orders.
 _TOL = 1e-9
+
+
+def _dp_within(dp: float | FloatArray, baseline: float | FloatArray) -> bool:
+    """Whether DP's cost is at most the baseline's (within _TOL), on every scene given."""
+    return bool(np.all(np.asarray(dp) <= np.asarray(baseline) * (1 + _TOL) + _TOL))
+
 
 T = TypeVar("T")
 
@@ -155,7 +162,7 @@ def run_scene(task: SceneTask) -> SceneResult:
         if not dp.optimal:
             violations.append("dp: not proven optimal")
         for b in BASELINES:
-            if b in plans and dp.cost > plans[b].cost * (1 + _TOL) + _TOL:
+            if b in plans and not _dp_within(dp.cost, plans[b].cost):
                 violations.append(f"dp costs {dp.cost:.6f} s > {b} {plans[b].cost:.6f} s")
     tag = f"scene {task.index} (seed {task.scene_seed})"
     return SceneResult(
@@ -407,8 +414,8 @@ def summarize(report: PaperReport, n_boot: int = N_BOOTSTRAP) -> dict[str, Any]:
             "reachable_pct": 100.0 * reachable / objects if objects else math.nan,
         },
         "checks": {
-            "dp_le_heuristic": not any("> heuristic" in v for v in report.violations),
-            "dp_le_naive": not any("> naive" in v for v in report.violations),
+            "dp_le_heuristic": _dp_within(report.costs("dp"), report.costs("heuristic")),
+            "dp_le_naive": _dp_within(report.costs("dp"), report.costs("naive")),
             "violations": report.violations,
         },
         "wall_time_s": report.wall_time_s,

@@ -167,10 +167,6 @@ class Anchoring:
         """Most likely class (A,) of each anchor."""
         return np.asarray(self.class_ll.argmax(axis=1), dtype=np.int64)
 
-    def ids(self) -> list[str]:
-        """Anchor ids, in row order."""
-        return [f"anchor-{n}" for n in self.number]
-
     def _keep(self, mask: np.ndarray) -> None:
         for name in _FIELDS:
             setattr(self, name, getattr(self, name)[mask])

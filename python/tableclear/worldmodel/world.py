@@ -133,7 +133,6 @@ class WorldModel:
         self._samples = {
             n: surface_samples(self.library[n], self.params.visibility_grid) for n in names
         }
-        self.n_updates = 0
 
     def update(self, frames: Sequence[Frame]) -> UpdateResult:
         """Process one time step: at most one frame per camera, taken at about the same time.
@@ -195,7 +194,6 @@ class WorldModel:
         result = self.anchoring.update(
             cands, stamp, lambda p, rows: self._in_view(p, rows, looking)
         )
-        self.n_updates += 1
         return UpdateResult(stamp, n, cands, result)
 
     def _in_view(self, p_world: FloatArray, rows: np.ndarray, cameras: np.ndarray) -> np.ndarray:
