@@ -6,7 +6,6 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 
 from tableclear.cli._app import app, console, err_console
@@ -150,12 +149,10 @@ def perceive_cmd(
     if acc is not None and truth_scene is not None:
         m = match_final(wm.anchors(), truth_scene)
         mot = mot_summary([acc])
-        rmse = float(np.sqrt(np.mean(m.errors**2))) if len(m.errors) else float("nan")
-        acc_cls = float(m.class_correct.mean()) if len(m.class_correct) else float("nan")
         console.print(
             f"eval: {len(truth_scene.objects)} true objects, {len(m.pairs)} anchored, "
             f"{m.misses} missed, {m.duplicates} duplicates, {m.false_anchors} false anchors; "
-            f"position RMSE {rmse * 1000:.1f} mm, class accuracy {acc_cls:.3f}, "
+            f"position RMSE {m.rmse * 1000:.1f} mm, class accuracy {m.class_accuracy:.3f}, "
             f"MOTA {mot['mota']:.3f}, IDF1 {mot['idf1']:.3f}",
             highlight=False,
         )

@@ -43,6 +43,16 @@ class FinalMatch:
     false_anchors: int
 
     @property
+    def rmse(self) -> float:
+        """3-D position RMSE (m) of the pairs; NaN without any."""
+        return float(np.sqrt(np.mean(self.errors**2))) if len(self.errors) else float("nan")
+
+    @property
+    def class_accuracy(self) -> float:
+        """Fraction of pairs whose anchor has the true class; NaN without any."""
+        return float(self.class_correct.mean()) if len(self.class_correct) else float("nan")
+
+    @property
     def exact(self) -> bool:
         """Every object anchored exactly once and nothing else anchored."""
         return self.misses == 0 and self.duplicates == 0 and self.false_anchors == 0
