@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -181,8 +182,14 @@ class GraspTimer:
         }
 
 
-def ruckig_leg_time(robot: RobotModel, q0: FloatArray, q1: FloatArray) -> float:
-    """Duration of the rest-to-rest move q0 → q1 computed by Ruckig itself, s (reference)."""
+def ruckig_trajectory(
+    robot: RobotModel, q0: FloatArray, q1: FloatArray, factor: float = 1.0
+) -> Any:
+    """Ruckig's time-optimal rest-to-rest trajectory q0 → q1 (a ``ruckig.Trajectory``).
+
+    The arm's velocity, acceleration and jerk limits are scaled by ``factor``, ``factor²``
+    and ``factor³``: the nominal trajectory played ``factor`` times faster.
+    """
     from ruckig import InputParameter, Result, Ruckig, Trajectory
 
     arm = robot.arm
@@ -194,11 +201,18 @@ def ruckig_leg_time(robot: RobotModel, q0: FloatArray, q1: FloatArray) -> float:
     inp.current_acceleration = [0.0] * 6
     inp.target_velocity = [0.0] * 6
     inp.target_acceleration = [0.0] * 6
-    inp.max_velocity = list(arm.max_velocity)
-    inp.max_acceleration = list(arm.max_acceleration)
-    inp.max_jerk = list(arm.max_jerk)
+    inp.max_velocity = [x * factor for x in arm.max_velocity]
+    inp.max_acceleration = [x * factor**2 for x in arm.max_acceleration]
+    inp.max_jerk = [x * factor**3 for x in arm.max_jerk]
     traj = Trajectory(6)
     res = otg.calculate(inp, traj)
     if res not in (Result.Working, Result.Finished):
-        raise RuntimeError(f"ruckig failed: {res}")
-    return float(traj.duration)
+        raise RuntimeError(
+            f"ruckig failed on {inp.current_position} -> {inp.target_position}: {res}"
+        )
+    return traj
+
+
+def ruckig_leg_time(robot: RobotModel, q0: FloatArray, q1: FloatArray) -> float:
+    """Duration of the rest-to-rest move q0 → q1 computed by Ruckig itself, s (reference)."""
+    return float(ruckig_trajectory(robot, q0, q1).duration)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tableclear.costs.grasp import ruckig_trajectory
 from tableclear.costs.navigation import NavWorld, angle_diff, reference_path, trapezoid
 from tableclear.geometry import FloatArray, wrap_angle
 from tableclear.robot.model import RobotModel
@@ -235,29 +236,12 @@ def arm_leg(robot: RobotModel, q0: FloatArray, q1: FloatArray, factor: float = 1
     Velocity, acceleration and jerk limits scaled by f, f² and f³ give the nominal
     trajectory played ``f`` times faster, so its duration is the nominal one over f.
     """
-    from ruckig import InputParameter, Result, Ruckig, Trajectory
-
     q0a, q1a = np.asarray(q0, dtype=np.float64), np.asarray(q1, dtype=np.float64)
     key0, key1 = tuple(float(x) for x in q0a), tuple(float(x) for x in q1a)
     # Ruckig reports a zero-length move as an error on some versions; it takes no time.
     if np.abs(q1a - q0a).max() < 1e-12:
         return ArmLeg(key0, key1, 0.0, factor, None)
-    arm = robot.arm
-    otg = Ruckig(6)
-    inp = InputParameter(6)
-    inp.current_position = list(key0)
-    inp.target_position = list(key1)
-    inp.current_velocity = [0.0] * 6
-    inp.current_acceleration = [0.0] * 6
-    inp.target_velocity = [0.0] * 6
-    inp.target_acceleration = [0.0] * 6
-    inp.max_velocity = [x * factor for x in arm.max_velocity]
-    inp.max_acceleration = [x * factor**2 for x in arm.max_acceleration]
-    inp.max_jerk = [x * factor**3 for x in arm.max_jerk]
-    traj = Trajectory(6)
-    res = otg.calculate(inp, traj)
-    if res not in (Result.Working, Result.Finished):
-        raise RuntimeError(f"ruckig failed on {key0} -> {key1}: {res}")
+    traj = ruckig_trajectory(robot, q0a, q1a, factor)
     return ArmLeg(key0, key1, float(traj.duration), factor, traj)
 
 
