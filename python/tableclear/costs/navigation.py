@@ -264,15 +264,7 @@ class NavWorld:
 
     def limits(self) -> FloatArray:
         """[v, a, w, alpha] of the base."""
-        b = self.robot.base
-        return np.array(
-            [
-                b.max_linear_speed,
-                b.max_linear_acceleration,
-                b.max_angular_speed,
-                b.max_angular_acceleration,
-            ]
-        )
+        return np.array(self.robot.base.limits)
 
     def travel_rows(
         self, pts: FloatArray, yaw: FloatArray, dock: FloatArray, rows: npt.NDArray[np.int64]
@@ -359,13 +351,7 @@ def reference_path(
     Rust kernel and check its path with shapely. ``a`` and ``b`` are (x, y, yaw) with free
     centres (no docking).
     """
-    bl = world.robot.base
-    v, acc, w, al = (
-        bl.max_linear_speed,
-        bl.max_linear_acceleration,
-        bl.max_angular_speed,
-        bl.max_angular_acceleration,
-    )
+    v, acc, w, al = world.robot.base.limits
     pa, pb = np.asarray(a[:2], float), np.asarray(b[:2], float)
     if np.hypot(*(pb - pa)) < EPS:
         return float(trapezoid(angle_diff(a[2], b[2]), w, al)), [

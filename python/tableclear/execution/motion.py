@@ -130,9 +130,8 @@ class BaseDrive:
 
     def poses(self, t: FloatArray, factor: float = 1.0) -> FloatArray:
         """Base poses (n, 3) at times ``t`` (s since the drive's start) with a speed factor."""
-        b = self.robot.base
-        lim = (b.max_linear_speed, b.max_linear_acceleration)
-        rot = (b.max_angular_speed, b.max_angular_acceleration)
+        v, a, w, al = self.robot.base.limits
+        lim, rot = (v, a), (w, al)
         tau = np.atleast_1d(np.asarray(t, dtype=np.float64)) * factor  # nominal time
         out = np.empty((len(tau), 3))
         start = 0.0
@@ -160,12 +159,7 @@ def base_drive(world: NavWorld, pose_a: FloatArray, pose_b: FloatArray) -> BaseD
     """
     rob = world.robot
     b = rob.base
-    v, a, w, al = (
-        b.max_linear_speed,
-        b.max_linear_acceleration,
-        b.max_angular_speed,
-        b.max_angular_acceleration,
-    )
+    v, a, w, al = b.limits
     pa, pb = np.asarray(pose_a, dtype=np.float64), np.asarray(pose_b, dtype=np.float64)
     if np.allclose(pa, pb, atol=1e-9):
         return BaseDrive(rob, ())

@@ -108,6 +108,17 @@ class BaseSpec(_Model):
         return self.footprint["width"]
 
     @property
+    def limits(self) -> tuple[float, float, float, float]:
+        """(linear speed m/s, linear acceleration m/s², angular speed rad/s, angular
+        acceleration rad/s²): the limits every drive is timed with."""
+        return (
+            self.max_linear_speed,
+            self.max_linear_acceleration,
+            self.max_angular_speed,
+            self.max_angular_acceleration,
+        )
+
+    @property
     def circumradius(self) -> float:
         """Radius of the circle around the footprint, centred on the base frame, m."""
         return float(np.hypot(self.length / 2, self.width / 2))
