@@ -13,7 +13,7 @@ use rayon::prelude::*;
 
 use crate::kinematics::{self, IkOptions, Isa, UrDh, MAX_SOLUTIONS};
 
-fn dh_from(dh: &PyReadonlyArray1<'_, f64>) -> PyResult<UrDh> {
+pub(crate) fn dh_from(dh: &PyReadonlyArray1<'_, f64>) -> PyResult<UrDh> {
     let v = dh.as_slice()?;
     if v.len() != 6 || v.iter().any(|x| !x.is_finite()) {
         return Err(PyValueError::new_err(

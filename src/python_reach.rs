@@ -4,15 +4,13 @@ use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyReadonl
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use crate::kinematics::{Affine, UrDh};
+use crate::kinematics::Affine;
+use crate::python::dh_from;
 use crate::reachability::{self, Aabb, Capsule};
 
-fn affine(v: &[f64]) -> Affine {
-    [
-        [v[0], v[1], v[2], v[3]],
-        [v[4], v[5], v[6], v[7]],
-        [v[8], v[9], v[10], v[11]],
-    ]
+/// The top 3 x 4 of a homogeneous matrix read entry by entry.
+fn affine_at(t: impl Fn(usize, usize) -> f64) -> Affine {
+    std::array::from_fn(|r| std::array::from_fn(|c| t(r, c)))
 }
 
 fn vec3(v: &PyReadonlyArray1<'_, f64>, name: &str) -> PyResult<[f64; 3]> {
@@ -42,11 +40,7 @@ fn capsules_clear<'py>(
     base_lo: PyReadonlyArray1<'py, f64>,
     base_hi: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<bool>>> {
-    let d = dh.as_slice()?;
-    if d.len() != 6 {
-        return Err(PyValueError::new_err("dh must hold six lengths"));
-    }
-    let p = UrDh::from_slice(d);
+    let p = dh_from(&dh)?;
     let s = samples.as_array();
     let (m, ns) = (s.shape()[0], s.shape()[1]);
     if s.shape()[2] != 6 {
@@ -98,14 +92,8 @@ fn capsules_clear<'py>(
                 .collect()
         })
         .collect();
-    let tts: Vec<Affine> = (0..m)
-        .map(|i| {
-            let v: Vec<f64> = (0..12).map(|e| tt[[i, e / 4, e % 4]]).collect();
-            affine(&v)
-        })
-        .collect();
-    let tbv: Vec<f64> = (0..12).map(|e| tb[[e / 4, e % 4]]).collect();
-    let t_base = affine(&tbv);
+    let tts: Vec<Affine> = (0..m).map(|i| affine_at(|r, c| tt[[i, r, c]])).collect();
+    let t_base = affine_at(|r, c| tb[[r, c]]);
     let table = Aabb {
         lo: vec3(&table_lo, "table_lo")?,
         hi: vec3(&table_hi, "table_hi")?,
