@@ -26,6 +26,20 @@ pub struct Limits {
     pub alpha: f64,
 }
 
+impl Limits {
+    /// Time to turn on the spot from yaw `from` to yaw `to`, s.
+    #[inline]
+    pub fn turn(&self, from: f64, to: f64) -> f64 {
+        trapezoid(angle_diff(from, to), self.w, self.alpha)
+    }
+
+    /// Time to drive a straight distance `d` from rest to rest, s.
+    #[inline]
+    pub fn drive(&self, d: f64) -> f64 {
+        trapezoid(d, self.v, self.a)
+    }
+}
+
 /// Minimum rest-to-rest time over distance `d` with speed `v` and acceleration `a` limits.
 #[inline]
 pub fn trapezoid(d: f64, v: f64, a: f64) -> f64 {
@@ -200,8 +214,8 @@ impl Graph {
                 if edges[a].1 == edges[b].0 && edges[b].1 != edges[a].0 {
                     let (i, j) = edges[b];
                     let len = (nodes[j][0] - nodes[i][0]).hypot(nodes[j][1] - nodes[i][1]);
-                    let turn = trapezoid(angle_diff(heading[a], heading[b]), lim.w, lim.alpha);
-                    best[a * s + b] = turn + trapezoid(len, lim.v, lim.a);
+                    let turn = lim.turn(heading[a], heading[b]);
+                    best[a * s + b] = turn + lim.drive(len);
                 }
             }
         }
@@ -251,18 +265,16 @@ fn end_tables(world: &World, g: &Graph, p: P2, yaw: f64, lim: &Limits) -> EndTab
             let h = dy.atan2(dx);
             (h, h + PI)
         };
-        let drive = trapezoid(d, lim.v, lim.a);
-        depart[u] = trapezoid(angle_diff(yaw, h_out[u]), lim.w, lim.alpha) + drive;
-        arrive[u] = drive + trapezoid(angle_diff(h_in[u], yaw), lim.w, lim.alpha);
+        let drive = lim.drive(d);
+        depart[u] = lim.turn(yaw, h_out[u]) + drive;
+        arrive[u] = drive + lim.turn(h_in[u], yaw);
     }
     // First edge from a visible node i: turn from the heading h_out[i] onto it, drive it.
     let mut first = vec![f64::INFINITY; s];
     for (e, &(i, j)) in g.edges.iter().enumerate() {
         if depart[i].is_finite() {
             let len = (g.nodes[j][0] - g.nodes[i][0]).hypot(g.nodes[j][1] - g.nodes[i][1]);
-            first[e] = depart[i]
-                + trapezoid(angle_diff(h_out[i], g.heading[e]), lim.w, lim.alpha)
-                + trapezoid(len, lim.v, lim.a);
+            first[e] = depart[i] + lim.turn(h_out[i], g.heading[e]) + lim.drive(len);
         }
     }
     let mut to_state = vec![f64::INFINITY; s];
@@ -282,8 +294,7 @@ fn end_tables(world: &World, g: &Graph, p: P2, yaw: f64, lim: &Limits) -> EndTab
     let mut from_state = vec![f64::INFINITY; s];
     for (e, &(_, j)) in g.edges.iter().enumerate() {
         if arrive[j].is_finite() {
-            from_state[e] =
-                trapezoid(angle_diff(g.heading[e], h_in[j]), lim.w, lim.alpha) + arrive[j];
+            from_state[e] = lim.turn(g.heading[e], h_in[j]) + arrive[j];
         }
     }
     EndTables {
@@ -367,7 +378,7 @@ fn fill_group(
             for (i, row) in members.iter_mut() {
                 let yi = tables[*i].yaw;
                 for c in lo..hi {
-                    row[cols.perm[c]] = trapezoid(angle_diff(yi, cols.yaw[c]), lim.w, lim.alpha);
+                    row[cols.perm[c]] = lim.turn(yi, cols.yaw[c]);
                 }
             }
             continue;
@@ -375,11 +386,11 @@ fn fill_group(
         // Shared by both groups: the straight leg and the turn at each single corner.
         let visible = world.segment_free(p, q);
         let h = if visible { dy.atan2(dx) } else { 0.0 };
-        let drive = trapezoid(d, lim.v, lim.a);
+        let drive = lim.drive(d);
         let b0 = &tables[first];
         for (u, t) in turn.iter_mut().enumerate() {
             *t = if a0.depart[u].is_finite() && b0.arrive[u].is_finite() {
-                trapezoid(angle_diff(a0.h_out[u], b0.h_in[u]), lim.w, lim.alpha)
+                lim.turn(a0.h_out[u], b0.h_in[u])
             } else {
                 f64::INFINITY
             };
@@ -387,7 +398,7 @@ fn fill_group(
         for (i, row) in members.iter_mut() {
             let a = &tables[*i];
             let head = if visible {
-                trapezoid(angle_diff(a.yaw, h), lim.w, lim.alpha) + drive
+                lim.turn(a.yaw, h) + drive
             } else {
                 f64::INFINITY
             };
@@ -396,7 +407,7 @@ fn fill_group(
             }
             for c in lo..hi {
                 let mut best = if visible {
-                    head + trapezoid(angle_diff(h, cols.yaw[c]), lim.w, lim.alpha)
+                    head + lim.turn(h, cols.yaw[c])
                 } else {
                     f64::INFINITY
                 };
