@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from capsule_reference import clear_numpy, segments_hit_box
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
@@ -16,7 +17,7 @@ from tableclear.costs.problem import compute_costs, problem_dict
 from tableclear.geometry import invert, planar_matrix
 from tableclear.reachability import NpzCache
 from tableclear.reachability.candidates import CandidateEvaluator, GridSpec, grasp_candidates
-from tableclear.reachability.collision import dh_frames, segments_hit_box
+from tableclear.reachability.collision import dh_frames
 from tableclear.robot import ArmKinematics, default_robot
 from tableclear.scene import (
     RobotStart,
@@ -272,6 +273,6 @@ def test_rust_capsule_check_equals_the_numpy_reference() -> None:
     base_box = (np.array([-0.445, -0.29, -1.0]), np.array([0.445, 0.29, 0.352]))
     dh = rob.arm.dh.array()
     fast = caps.clear(dh, samples, T_table_arm, rob.T_base_arm, table_box, base_box)
-    ref = caps.clear_numpy(dh, samples, T_table_arm, rob.T_base_arm, table_box, base_box)
+    ref = clear_numpy(caps, dh, samples, T_table_arm, rob.T_base_arm, table_box, base_box)
     assert 0 < fast.sum() < len(fast), "need both clear and colliding rows"
     np.testing.assert_array_equal(fast, ref)
