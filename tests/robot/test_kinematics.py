@@ -15,6 +15,31 @@ from ur5e_oracle import oracle_fk
 ROBOT = default_robot()
 KIN = ArmKinematics.of(ROBOT)
 
+
+def test_dh_file_matches_published_table() -> None:
+    dh = ROBOT.arm.dh
+    assert [dh.d1, dh.a2, dh.a3, dh.d4, dh.d5, dh.d6] == [
+        0.1625,
+        -0.425,
+        -0.3922,
+        0.1333,
+        0.0997,
+        0.0996,
+    ]
+
+
+def test_fk_matches_independent_model() -> None:
+    rng = np.random.default_rng(1)
+    q = rng.uniform(-2 * np.pi, 2 * np.pi, size=(500, 6))
+    t = KIN.fk(q)
+    for qi, ti in zip(q, t, strict=True):
+        np.testing.assert_allclose(ti, oracle_fk(qi), atol=1e-12)
+
+
+def test_fk_single_vector_shape() -> None:
+    assert KIN.fk(np.zeros(6)).shape == (4, 4)
+
+
 joint_vectors = arrays(np.float64, (6,), elements=st.floats(-np.pi, np.pi, allow_nan=False))
 
 
