@@ -37,6 +37,17 @@ def test_scene_random_then_check(tmp_path: Path) -> None:
     assert ok.returncode == 0 and "valid" in ok.stdout
 
 
+def test_scene_random_dense_then_check(tmp_path: Path) -> None:
+    f = tmp_path / "d.yaml"
+    args = ("scene", "random", "--objects", "12", "--clutter", "dense", "--seed", "3")
+    assert run(*args, "-o", str(f)).returncode == 0
+    assert len(yaml.safe_load(f.read_text())["objects"]) == 12
+    assert run("scene", "check", str(f)).returncode == 0
+    bad = run("scene", "random", "--clutter", "thick", "-o", str(tmp_path / "x.yaml"))
+    assert bad.returncode == 2 and "--clutter" in bad.stderr and "Traceback" not in bad.stderr
+    assert not (tmp_path / "x.yaml").exists()
+
+
 def test_scene_check_reports_each_error_on_its_own_line(tmp_path: Path) -> None:
     f = tmp_path / "s.yaml"
     run("scene", "random", "--seed", "1", "-o", str(f))

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, cast
 
 import typer
 
 from tableclear.cli._app import app, console
 from tableclear.errors import UserInputError
 from tableclear.scene import load_scene, random_scene
+from tableclear.scene.generate import CLUTTER_MODES, Clutter
 
 scene_app = typer.Typer(
     help="Generate and check scene files (tableclear-scene/1).", no_args_is_help=True
@@ -40,9 +41,20 @@ def random_cmd(
     table: Annotated[
         str, typer.Option(help="Table LENGTH,WIDTH,HEIGHT in metres.")
     ] = "1.6,0.9,0.75",
+    clutter: Annotated[
+        str,
+        typer.Option(
+            help="'sparse' (uniform poses, the paper's setup) or 'dense' (clusters with gaps "
+            "down to 2 cm; meant for 10 to 15 objects)."
+        ),
+    ] = "sparse",
 ) -> None:
     """Write a random scene in the paper's setup: objects on the table and a free start pose."""
-    scene = random_scene(seed, objects, _parse_table(table))
+    if clutter not in CLUTTER_MODES:
+        raise UserInputError(
+            f"--clutter: {clutter!r} is unknown; choose one of {', '.join(CLUTTER_MODES)}"
+        )
+    scene = random_scene(seed, objects, _parse_table(table), clutter=cast(Clutter, clutter))
     scene.save(output)
     console.print(f"wrote {output}: {len(scene.objects)} objects, seed {seed}")
 

@@ -1,6 +1,16 @@
-"""Seeded random scenes in the paper's experimental setup (Sec. 5)."""
+"""Seeded random scenes in the paper's experimental setup (Sec. 5), sparse or cluttered.
+
+``clutter="sparse"`` (the paper's setup) draws each object's pose uniformly on the table and
+keeps it when it is at least :data:`OBJECT_CLEARANCE` from the others. ``clutter="dense"``
+grows clusters instead: each new object is pushed against an object already placed, in a
+random direction, until the gap between their footprints is a random width between
+:data:`OBJECT_CLEARANCE` and :data:`DENSE_MAX_GAP`. Neighbours then stand between the base
+and the objects behind them, which is what forces a removal order.
+"""
 
 from __future__ import annotations
+
+from typing import Literal
 
 import numpy as np
 from shapely.geometry import Point, Polygon
@@ -20,11 +30,65 @@ OBJECT_CLEARANCE = 0.02
 """Minimum gap (m) between generated objects, so that fingers fit between them."""
 EDGE_MARGIN = 0.03
 """Minimum gap (m) between a generated object and the table's edge."""
+DENSE_MAX_GAP = 0.06
+"""Widest gap (m) between an object of a dense scene and the neighbour it is placed against."""
+DENSE_NEW_CLUSTER = 0.15
+"""Probability that an object of a dense scene starts a new cluster at a uniform position."""
+Clutter = Literal["sparse", "dense"]
+CLUTTER_MODES: tuple[str, ...] = ("sparse", "dense")
 
 
 def _round(v: float) -> float:
     # 0.1 mm / 0.1 mrad: far below any sensor's precision, and files stay readable.
     return round(float(v), 4)
+
+
+def _object(oid: str, cls: str, x: float, y: float, yaw: float, height: float) -> SceneObject:
+    return SceneObject.model_validate(
+        {
+            "id": oid,
+            "class": cls,
+            "position": (x, y, height),
+            "orientation": tuple(float(c) for c in quat_from_yaw(yaw)),
+        }
+    )
+
+
+def _placed_against(
+    rng: np.random.Generator,
+    oid: str,
+    cls: str,
+    yaw: float,
+    height: float,
+    anchor: SceneObject,
+    lib: ObjectLibrary,
+) -> SceneObject | None:
+    """An object pushed towards ``anchor`` from a random direction until the gap between
+    their footprints is a random width in [OBJECT_CLEARANCE, DENSE_MAX_GAP]; None when the
+    gap cannot be met (the anchor is surrounded that way)."""
+    gap = rng.uniform(OBJECT_CLEARANCE, DENSE_MAX_GAP)
+    theta = rng.uniform(-np.pi, np.pi)
+    ax, ay = float(anchor.position[0]), float(anchor.position[1])
+    u = np.array([np.cos(theta), np.sin(theta)])
+    anchor_fp = object_footprint(anchor, lib)
+
+    def at(r: float) -> tuple[SceneObject, float]:
+        o = _object(oid, cls, _round(ax + r * u[0]), _round(ay + r * u[1]), yaw, height)
+        return o, object_footprint(o, lib).distance(anchor_fp)
+
+    # The gap grows with r once the footprints are apart: bisect r for the gap wanted.
+    lo, hi = 0.0, 0.5
+    if at(hi)[1] < gap:
+        return None
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        if at(mid)[1] < gap:
+            lo = mid
+        else:
+            hi = mid
+    obj, d = at(hi)
+    # Rounding to 0.1 mm may narrow the gap slightly; the caller's clearance check decides.
+    return obj if d >= OBJECT_CLEARANCE else None
 
 
 def random_scene(
@@ -34,6 +98,7 @@ def random_scene(
     library: ObjectLibrary | None = None,
     robot: RobotModel | None = None,
     max_tries: int = 10_000,
+    clutter: Clutter = "sparse",
 ) -> Scene:
     """A random scene: objects at collision-free poses on the table, a free start pose.
 
@@ -49,6 +114,9 @@ def random_scene(
         Number of objects on the table.
     table_size
         (length, width, height) of the table, m.
+    clutter
+        ``"sparse"`` (uniform poses, the paper's setup) or ``"dense"`` (clusters with gaps of
+        :data:`OBJECT_CLEARANCE` to :data:`DENSE_MAX_GAP`; meant for 10 to 15 objects).
 
     Raises
     ------
@@ -57,6 +125,10 @@ def random_scene(
     """
     if num_objects < 0:
         raise UserInputError(f"--objects: must be >= 0, got {num_objects}")
+    if clutter not in CLUTTER_MODES:
+        raise UserInputError(
+            f"--clutter: {clutter!r} is unknown; choose one of {', '.join(CLUTTER_MODES)}"
+        )
     lib = library or default_library()
     rob = robot or default_robot()
     rng = np.random.default_rng(seed)
@@ -73,19 +145,19 @@ def random_scene(
     counts: dict[str, int] = {}
     for cls in classes:
         counts[cls] = counts.get(cls, 0) + 1
+        oid = f"{cls.split('_', 1)[-1].replace('_', '-')}-{counts[cls]}"
         for _ in range(max_tries):
-            x = _round(rng.uniform(-length / 2, length / 2))
-            y = _round(rng.uniform(-width / 2, width / 2))
             yaw = _round(rng.uniform(-np.pi, np.pi))
-            q = quat_from_yaw(yaw)
-            obj = SceneObject.model_validate(
-                {
-                    "id": f"{cls.split('_', 1)[-1].replace('_', '-')}-{counts[cls]}",
-                    "class": cls,
-                    "position": (x, y, height),
-                    "orientation": tuple(float(c) for c in q),
-                }
-            )
+            if clutter == "dense" and footprints and rng.uniform() >= DENSE_NEW_CLUSTER:
+                obj = _placed_against(
+                    rng, oid, cls, yaw, height, objects[int(rng.integers(len(objects)))], lib
+                )
+                if obj is None:
+                    continue
+            else:
+                x = _round(rng.uniform(-length / 2, length / 2))
+                y = _round(rng.uniform(-width / 2, width / 2))
+                obj = _object(oid, cls, x, y, yaw, height)
             fp = object_footprint(obj, lib)
             if top.contains(fp) and all(fp.distance(o) >= OBJECT_CLEARANCE for o in footprints):
                 objects.append(obj)
