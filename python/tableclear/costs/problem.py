@@ -144,6 +144,152 @@ def _footprints_clear(scene: Scene, robot: RobotModel, poses: FloatArray) -> npt
     return out
 
 
+@dataclass(frozen=True)
+class _Reach:
+    """Output of the reachability stage: every (object, grasp) pose and its candidates."""
+
+    owners: list[tuple[int, str]]  # (scene object row, grasp name) per grasp pose
+    T_world_tcps: list[FloatArray]
+    cands: list[GraspCandidates]
+
+
+@dataclass(frozen=True)
+class _Poses:
+    """Output of the filter stage: the distinct candidate base poses and which survive."""
+
+    index: IntArray  # (U, 3) grid indices
+    pose: FloatArray  # (U, 3) x, y, yaw
+    inverse: IntArray  # candidate row (all grasps, concatenated) -> distinct pose
+    ok: npt.NDArray[np.bool_]  # (U,) footprint clear, dockable, connected to the start
+    world: NavWorld
+
+
+@dataclass
+class _Rows:
+    """Candidate actions (object, grasp, base pose) as parallel arrays, one row each."""
+
+    obj: IntArray  # scene object row
+    uid: IntArray  # distinct base pose
+    src: IntArray  # grasp pose index (into _Reach.cands)
+    row: IntArray  # row in that grasp's candidates
+    time: FloatArray
+
+    def take(self, sel: npt.NDArray[np.intp] | npt.NDArray[np.bool_]) -> _Rows:
+        return _Rows(self.obj[sel], self.uid[sel], self.src[sel], self.row[sel], self.time[sel])
+
+
+def reachability_stage(
+    scene: Scene, robot: RobotModel, library: ObjectLibrary, grid: GridSpec, cache: NpzCache
+) -> _Reach:
+    """Candidate base poses of every (object, grasp), evaluated together (one batch IK per
+    stage, cached per grasp)."""
+    owners: list[tuple[int, str]] = []
+    T_world_tcps: list[FloatArray] = []
+    for n, obj in enumerate(scene.objects):
+        for g in library[obj.class_name].grasps:
+            owners.append((n, g.name))
+            T_world_tcps.append(obj.T_world_object @ g.T_object_tcp)
+    cands = grasp_candidates(robot, scene.table, grid, T_world_tcps, cache)
+    return _Reach(owners, T_world_tcps, cands)
+
+
+def filter_stage(
+    scene: Scene, robot: RobotModel, grid: GridSpec, reach: _Reach, warnings: list[str]
+) -> _Poses:
+    """The scene's filters on the distinct base poses: room, obstacles, navigability."""
+    cands = reach.cands
+    all_idx = np.vstack([c.index for c in cands]) if cands else np.zeros((0, 3), dtype=np.int64)
+    uniq, inverse = np.unique(all_idx, axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    poses = grid.pose(uniq[:, 0], uniq[:, 1], uniq[:, 2])
+    ok = _footprints_clear(scene, robot, poses)
+    world = NavWorld.of(scene, robot)
+    if ok.any():
+        dock, _, nav_ok = world.docking(poses[ok])
+        start = np.asarray(scene.robot.start, dtype=np.float64)
+        start_dock, _, start_ok = world.docking(start[None])
+        home = start_dock[0] if start_ok[0] else world.nearest_free(start[:2])[0]
+        cut_off = nav_ok & ~world.connected(dock, home)
+        if cut_off.any():
+            warnings.append(
+                f"{int(cut_off.sum())} candidate base poses cannot be driven to from the start "
+                "pose (obstacles cut them off) and were dropped"
+            )
+        ok[np.flatnonzero(ok)[~nav_ok | cut_off]] = False
+    return _Poses(uniq, poses, inverse, ok, world)
+
+
+def action_stage(reach: _Reach, poses: _Poses) -> _Rows:
+    """Every candidate action on a surviving base pose, ordered by object, base pose and
+    pick time (so the first row of an (object, base pose) run is its fastest grasp)."""
+    cands = reach.cands
+    sizes = np.array([len(c.time) for c in cands], dtype=np.int64)
+    rows = _Rows(
+        obj=np.repeat(np.array([o for o, _ in reach.owners], dtype=np.int64), sizes),
+        uid=poses.inverse.astype(np.int64),
+        src=np.repeat(np.arange(len(cands), dtype=np.int64), sizes),
+        row=np.concatenate([np.arange(n, dtype=np.int64) for n in sizes])
+        if len(cands)
+        else np.zeros(0, dtype=np.int64),
+        time=np.concatenate([c.time for c in cands]) if cands else np.zeros(0),
+    )
+    rows = rows.take(poses.ok[rows.uid])
+    return rows.take(np.lexsort((rows.time, rows.uid, rows.obj)))
+
+
+def reduce_stage(rows: _Rows) -> _Rows:
+    """At each (object, base pose), the fastest grasp: the others are dominated (same
+    navigation, higher pick time)."""
+    key = np.column_stack([rows.obj, rows.uid])
+    first = (
+        np.r_[True, np.any(key[1:] != key[:-1], axis=1)] if len(key) else np.zeros(0, dtype=bool)
+    )
+    return rows.take(first)
+
+
+def _unreachable_reason(reach: _Reach, n: int, surviving: int) -> str:
+    """Why scene object ``n`` has no action (empty when it has one)."""
+    if surviving:
+        return ""
+    mine = [i for i, (o, _) in enumerate(reach.owners) if o == n]
+    if sum(reach.cands[i].n_reach for i in mine) == 0:
+        return (
+            "too far from every table edge: no base pose with its footprint clear of the "
+            "table reaches any of its grasps"
+        )
+    if sum(reach.cands[i].n_kinematic for i in mine) == 0:
+        return "no IK branch reaches its grasp, pre-grasp and lift poses smoothly"
+    if sum(len(reach.cands[i].time) for i in mine) == 0:
+        return "every arm configuration that reaches it collides with the table or the base"
+    return (
+        "blocked by obstacles: every base pose that reaches it is outside the room, "
+        "hits an obstacle or cannot be driven to"
+    )
+
+
+def navigation_stage(
+    scene: Scene, world: NavWorld, bases: FloatArray, close: bool | None, warnings: list[str]
+) -> tuple[FloatArray, FloatArray, bool]:
+    """Travel times between the base poses and from the start, min-plus closed when
+    ``close`` (default: K <= :data:`NAV_CLOSURE_MAX`)."""
+    if not len(bases):
+        return np.zeros((0, 0)), np.zeros(0), False
+    nc = navigation_costs(world, bases, np.asarray(scene.robot.start, dtype=np.float64))
+    nav, start_nav = nc.matrix, nc.start
+    warnings += nc.warnings
+    closed = close if close is not None else len(bases) <= NAV_CLOSURE_MAX
+    if closed:
+        # Stopping over at another base pose can beat the direct corner path (one stop
+        # fewer); closing makes nav the least time over such chains, a true quasi-metric.
+        full = np.zeros((len(bases) + 1, len(bases) + 1))
+        full[:-1, :-1] = nav
+        full[-1, :-1] = start_nav
+        full[:-1, -1] = np.inf  # never return to the start pose
+        full = _core.min_plus_closure(full)
+        nav, start_nav = full[:-1, :-1].copy(), full[-1, :-1].copy()
+    return nav, start_nav, bool(closed)
+
+
 def compute_costs(
     scene: Scene,
     robot: RobotModel | None = None,
@@ -154,6 +300,11 @@ def compute_costs(
     close_nav: bool | None = None,
 ) -> CostModel:
     """Reachability, filters, pick times and navigation times of a scene.
+
+    The stages, in order: :func:`reachability_stage` (candidate base poses per grasp),
+    :func:`filter_stage` (room, obstacles, navigability), :func:`action_stage` (every
+    candidate action), :func:`reduce_stage` (the undominated actions per object and base
+    pose) and :func:`navigation_stage` (travel times).
 
     Parameters
     ----------
@@ -174,152 +325,69 @@ def compute_costs(
     grid = GridSpec(lam, np.radians(phi_deg))
     cache = cache if cache is not None else NpzCache()
     seconds: dict[str, float] = {}
-    t0 = time.perf_counter()
-
-    # Every (object, grasp) pose, evaluated together (one batch IK per stage).
-    owners: list[tuple[int, str]] = []
-    T_world_tcps: list[FloatArray] = []
-    for n, obj in enumerate(scene.objects):
-        for g in lib[obj.class_name].grasps:
-            owners.append((n, g.name))
-            T_world_tcps.append(obj.T_world_object @ g.T_object_tcp)
-    cands = grasp_candidates(rob, scene.table, grid, T_world_tcps, cache)
-    t1 = time.perf_counter()
-    seconds["reachability"] = t1 - t0
-
-    # Scene filters on the distinct base poses: room, obstacles, navigability.
-    all_idx = np.vstack([c.index for c in cands]) if cands else np.zeros((0, 3), dtype=np.int64)
-    uniq, inverse = np.unique(all_idx, axis=0, return_inverse=True)
-    inverse = inverse.ravel()
-    poses = grid.pose(uniq[:, 0], uniq[:, 1], uniq[:, 2])
-    ok = _footprints_clear(scene, rob, poses)
-    world = NavWorld.of(scene, rob)
     warnings: list[str] = []
-    if ok.any():
-        dock, _, nav_ok = world.docking(poses[ok])
-        start = np.asarray(scene.robot.start, dtype=np.float64)
-        start_dock, _, start_ok = world.docking(start[None])
-        home = start_dock[0] if start_ok[0] else world.nearest_free(start[:2])[0]
-        cut_off = nav_ok & ~world.connected(dock, home)
-        if cut_off.any():
-            warnings.append(
-                f"{int(cut_off.sum())} candidate base poses cannot be driven to from the start "
-                "pose (obstacles cut them off) and were dropped"
-            )
-        ok[np.flatnonzero(ok)[~nav_ok | cut_off]] = False
-    t2 = time.perf_counter()
-    seconds["filters"] = t2 - t1
+    clock = [time.perf_counter()]
 
-    # Per object: the cheapest grasp at each surviving base pose (other grasps at the same
-    # base are dominated: same navigation, higher cost).
+    def lap(name: str) -> None:
+        clock.append(time.perf_counter())
+        seconds[name] = clock[-1] - clock[-2]
+
+    reach = reachability_stage(scene, rob, lib, grid, cache)
+    lap("reachability")
+    poses = filter_stage(scene, rob, grid, reach, warnings)
+    lap("filters")
+    rows = reduce_stage(action_stage(reach, poses))
+    lap("actions")
+
+    # Objects with no action stay in the reports with their reason; the others become the
+    # problem's objects 0..N-1, in scene order, and the used base poses its bases.
+    counts = np.bincount(rows.obj, minlength=len(scene.objects))
     reports: list[ObjectReport] = []
-    rows: list[int] = []
-    per_object: list[tuple[IntArray, IntArray, IntArray]] = []  # (uniq id, cand idx, row)
-    offsets = np.cumsum([0] + [len(c.time) for c in cands])
     for n, obj in enumerate(scene.objects):
-        mine = [i for i, (o, _) in enumerate(owners) if o == n]
-        n_reach = sum(cands[i].n_reach for i in mine)
-        n_kin = sum(cands[i].n_kinematic for i in mine)
-        n_free = sum(len(cands[i].time) for i in mine)
-        uid = np.concatenate([inverse[offsets[i] : offsets[i + 1]] for i in mine])
-        src = np.concatenate([np.full(len(cands[i].time), i) for i in mine]).astype(np.int64)
-        row = np.concatenate([np.arange(len(cands[i].time)) for i in mine]).astype(np.int64)
-        t = np.concatenate([cands[i].time for i in mine])
-        keep = ok[uid] if len(uid) else np.zeros(0, dtype=bool)
-        uid, src, row, t = uid[keep], src[keep], row[keep], t[keep]
-        order = np.lexsort((t, uid))
-        uid, src, row, t = uid[order], src[order], row[order], t[order]
-        first = np.r_[True, uid[1:] != uid[:-1]] if len(uid) else np.zeros(0, dtype=bool)
-        uid, src, row, t = uid[first], src[first], row[first], t[first]
-        if len(uid):
-            reason = ""
-        elif n_reach == 0:
-            reason = (
-                "too far from every table edge: no base pose with its footprint clear of the "
-                "table reaches any of its grasps"
-            )
-        elif n_kin == 0:
-            reason = "no IK branch reaches its grasp, pre-grasp and lift poses smoothly"
-        elif n_free == 0:
-            reason = "every arm configuration that reaches it collides with the table or the base"
-        else:
-            reason = (
-                "blocked by obstacles: every base pose that reaches it is outside the room, "
-                "hits an obstacle or cannot be driven to"
-            )
+        t = rows.time[rows.obj == n]
         reports.append(
             ObjectReport(
                 obj.id,
                 obj.class_name,
-                bool(len(uid)),
-                reason,
-                len(uid),
+                bool(counts[n]),
+                _unreachable_reason(reach, n, int(counts[n])),
+                int(counts[n]),
                 float(t.min()) if len(t) else float("nan"),
                 float(np.median(t)) if len(t) else float("nan"),
             )
         )
-        if len(uid):
-            rows.append(n)
-            per_object.append((uid, src, row))
+    object_rows = [n for n in range(len(scene.objects)) if counts[n]]
+    problem_object = np.full(len(scene.objects), -1, dtype=np.int64)
+    problem_object[object_rows] = np.arange(len(object_rows))
+    used, base_of = np.unique(rows.uid, return_inverse=True)
+    bases = poses.pose[used]
+    cands = reach.cands
+    a_q = [cands[i].q_grasp[r] for i, r in zip(rows.src, rows.row, strict=True)]
+    a_m = [float(cands[i].manipulability[r]) for i, r in zip(rows.src, rows.row, strict=True)]
 
-    used = (
-        np.unique(np.concatenate([u for u, _, _ in per_object]))
-        if per_object
-        else np.zeros(0, dtype=np.int64)
-    )
-    base_of = np.full(len(uniq), -1, dtype=np.int64)
-    base_of[used] = np.arange(len(used))
-    bases = poses[used]
-    a_obj, a_base, a_grasp, a_q, a_t, a_m, a_T = [], [], [], [], [], [], []
-    for n, (uid, src, row) in enumerate(per_object):
-        for u, i, r in zip(uid, src, row, strict=True):
-            c: GraspCandidates = cands[i]
-            a_obj.append(n)
-            a_base.append(int(base_of[u]))
-            a_grasp.append(owners[i][1])
-            a_q.append(c.q_grasp[r])
-            a_t.append(float(c.time[r]))
-            a_m.append(float(c.manipulability[r]))
-            a_T.append(T_world_tcps[i])
-    t3 = time.perf_counter()
-    seconds["actions"] = t3 - t2
-
-    if len(bases):
-        nc = navigation_costs(world, bases, np.asarray(scene.robot.start, dtype=np.float64))
-        nav, start_nav = nc.matrix, nc.start
-        warnings += nc.warnings
-    else:
-        nav, start_nav = np.zeros((0, 0)), np.zeros(0)
-    closed = close_nav if close_nav is not None else len(bases) <= NAV_CLOSURE_MAX
-    if closed and len(bases):
-        # Stopping over at another base pose can beat the direct corner path (one stop
-        # fewer); closing makes nav the least time over such chains, a true quasi-metric.
-        full = np.zeros((len(bases) + 1, len(bases) + 1))
-        full[:-1, :-1] = nav
-        full[-1, :-1] = start_nav
-        full[:-1, -1] = np.inf  # never return to the start pose
-        full = _core.min_plus_closure(full)
-        nav, start_nav = full[:-1, :-1].copy(), full[-1, :-1].copy()
-    seconds["navigation"] = time.perf_counter() - t3
-    seconds["total"] = time.perf_counter() - t0
+    nav, start_nav, closed = navigation_stage(scene, poses.world, bases, close_nav, warnings)
+    lap("navigation")
+    seconds["total"] = clock[-1] - clock[0]
 
     return CostModel(
         grid=grid,
         robot=rob,
         scene=scene,
         objects=reports,
-        object_rows=rows,
+        object_rows=object_rows,
         bases=bases,
-        action_object=np.asarray(a_obj, dtype=np.int64),
-        action_base=np.asarray(a_base, dtype=np.int64),
-        action_grasp=a_grasp,
+        action_object=problem_object[rows.obj],
+        action_base=base_of.ravel().astype(np.int64),
+        action_grasp=[reach.owners[i][1] for i in rows.src],
         action_q=np.asarray(a_q, dtype=np.float64).reshape(-1, 6),
-        action_time=np.asarray(a_t, dtype=np.float64),
+        action_time=rows.time.astype(np.float64),
         action_manipulability=np.asarray(a_m, dtype=np.float64),
-        action_T_world_tcp=np.asarray(a_T, dtype=np.float64).reshape(-1, 4, 4),
+        action_T_world_tcp=np.asarray(
+            [reach.T_world_tcps[i] for i in rows.src], dtype=np.float64
+        ).reshape(-1, 4, 4),
         nav=nav,
         start_nav=start_nav,
-        nav_closed=bool(closed and len(bases)),
+        nav_closed=closed,
         seconds=seconds,
         warnings=warnings,
     )
