@@ -7,7 +7,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tableclear.costs.grasp import GraspTimer, nearest_equivalent, ruckig_leg_time, scurve_time
+from tableclear.costs.grasp import (
+    GraspTimer,
+    nearest_equivalent,
+    ruckig_leg_time,
+    ruckig_trajectory,
+    scurve_time,
+)
 from tableclear.costs.problem import compute_costs
 from tableclear.robot import default_robot
 from tableclear.robot.model import RobotModel
@@ -28,6 +34,23 @@ def test_closed_form_leg_time_equals_ruckig(q0: list[float], q1: list[float]) ->
     # Ruckig reports zero time for moves below its precision (~1e-12 rad), where the exact
     # pure-jerk profile still takes a few µs; 0.1 ms covers that and nothing else.
     assert t == pytest.approx(ruckig_leg_time(rob, np.array(q0), np.array(q1)), rel=1e-7, abs=1e-4)
+
+
+def test_executed_legs_follow_the_straight_joint_line_the_checks_sweep() -> None:
+    # The collision checks sweep the straight line q0 -> q1; Ruckig's own samples of the
+    # executed trajectory must stay on it (phase synchronisation), at the modelled duration.
+    robot = default_robot()
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        q0, q1 = rng.uniform(-3.0, 3.0, 6), rng.uniform(-3.0, 3.0, 6)
+        traj = ruckig_trajectory(robot, q0, q1)
+        d = q1 - q0
+        for t in np.linspace(0.0, traj.duration, 40):
+            p = np.array(traj.at_time(t)[0])
+            s = float(np.dot(p - q0, d) / np.dot(d, d))
+            assert -1e-9 <= s <= 1 + 1e-9
+            assert np.abs(p - (q0 + s * d)).max() < 1e-8
+        assert traj.duration == pytest.approx(ruckig_leg_time(robot, q0, q1))
 
 
 @settings(max_examples=100, deadline=None)

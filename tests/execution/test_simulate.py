@@ -12,7 +12,7 @@ from tableclear.costs.problem import compute_costs
 from tableclear.execution import ExecutionParams, ExecutionResult, execute, refine_actions
 from tableclear.execution.replan import actions_from_costs
 from tableclear.geometry import planar_matrix, quat_to_matrix, yaw_of_matrix
-from tableclear.pipeline import ScenePlan
+from tableclear.pipeline import ScenePlan, plan_scene
 from tableclear.planning import Problem
 from tableclear.planning.problem import Action
 from tableclear.scene.schema import Scene, SceneObject
@@ -77,7 +77,7 @@ def test_noisy_execution_grasps_every_object_once(planned: ScenePlan) -> None:
     assert again.total_time == res.total_time and again.log == res.log
 
 
-def _invalidating_shift(sp: ScenePlan) -> tuple[int, Scene, SceneObject]:
+def _invalidating_shift(sp: ScenePlan) -> tuple[int, Scene, SceneObject] | None:
     """Truth with the first object moved (< the wrist gate) so its planned base fails."""
     c = sp.costs
     first = sp.plan.sequence[0]
@@ -93,13 +93,26 @@ def _invalidating_shift(sp: ScenePlan) -> tuple[int, Scene, SceneObject]:
                 moved = o.model_copy(update={"position": (float(x), float(y), o.position[2])})
                 objs = [moved if p.id == o.id else p for p in c.scene.objects]
                 return first.object, _with(c.scene, objs), moved
-    raise AssertionError("no shift within the wrist gate invalidates the first action")
+    return None
+
+
+@pytest.fixture(scope="module")
+def shifted() -> tuple[ScenePlan, tuple[int, Scene, SceneObject]]:
+    """The first scene (by seed) whose first planned action a shift within the wrist gate
+    invalidates. Which scene that is depends on the last bits of numpy's trigonometry,
+    which differ between CPUs (AVX-512 and AVX2 builds of its loops), so several are tried."""
+    for seed in range(10):
+        sp = plan_scene(random_scene(seed))
+        found = _invalidating_shift(sp)
+        if found is not None:
+            return sp, found
+    raise AssertionError("no shift within the wrist gate invalidates a first action")
 
 
 def test_perturbed_pose_invalidating_the_next_action_triggers_an_optimal_replan(
-    planned: ScenePlan,
+    shifted: tuple[ScenePlan, tuple[int, Scene, SceneObject]],
 ) -> None:
-    n, truth, moved = _invalidating_shift(planned)
+    planned, (n, truth, moved) = shifted
     res = execute(planned, truth, EXACT)
     assert res.replans, res.log
     r = res.replans[0]
