@@ -191,7 +191,7 @@ struct SolverProblem(seqr::Problem);
 #[pymethods]
 impl SolverProblem {
     #[new]
-    #[pyo3(signature = (num_objects, start_nav, nav, end_nav, action_object, action_base, action_cost))]
+    #[pyo3(signature = (num_objects, start_nav, nav, end_nav, action_object, action_base, action_cost, blockers_indptr = None, blockers_indices = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_objects: usize,
@@ -201,6 +201,8 @@ impl SolverProblem {
         action_object: PyReadonlyArray1<'_, i64>,
         action_base: PyReadonlyArray1<'_, i64>,
         action_cost: PyReadonlyArray1<'_, f64>,
+        blockers_indptr: Option<PyReadonlyArray1<'_, i64>>,
+        blockers_indices: Option<PyReadonlyArray1<'_, i64>>,
     ) -> PyResult<Self> {
         let nav = nav.as_array();
         let k = start_nav.len()?;
@@ -220,6 +222,7 @@ impl SolverProblem {
                 "action_object, action_base and action_cost must have one entry per action",
             ));
         }
+        let blockers = blockers_csr(obj.len(), blockers_indptr, blockers_indices)?;
         let mut actions = Vec::with_capacity(obj.len());
         for i in 0..obj.len() {
             let idx = |v: i64, what: &str| {
@@ -231,6 +234,7 @@ impl SolverProblem {
                 object: idx(obj[i], "object")?,
                 base: idx(base[i], "base")?,
                 cost: cost[i],
+                blockers: blockers.get(i).cloned().unwrap_or_default(),
             });
         }
         let end = end_nav.map(|e| e.as_array().to_vec());
@@ -256,12 +260,80 @@ impl SolverProblem {
         self.0.num_bases
     }
 
+    /// The objects some plan can grasp (the clearable closure), ascending.
+    fn clearable(&self) -> Vec<usize> {
+        let left = self.0.unclearable();
+        (0..self.0.num_objects)
+            .filter(|m| left.binary_search(m).is_err())
+            .collect()
+    }
+
     /// Cost of a sequence of action indices (checks that it is a plan).
     fn evaluate(&self, sequence: Vec<usize>) -> PyResult<f64> {
         self.0
             .evaluate(&sequence)
             .map_err(|e| PyValueError::new_err(e.to_string()))
     }
+}
+
+/// Per-action blocker lists from CSR arrays: action i's blockers are
+/// `indices[indptr[i]..indptr[i + 1]]`. Both absent: no blockers.
+fn blockers_csr(
+    actions: usize,
+    indptr: Option<PyReadonlyArray1<'_, i64>>,
+    indices: Option<PyReadonlyArray1<'_, i64>>,
+) -> PyResult<Vec<Vec<usize>>> {
+    let (ptr, idx) = match (indptr, indices) {
+        (None, None) => return Ok(Vec::new()),
+        (Some(p), Some(i)) => (p.as_array().to_vec(), i.as_array().to_vec()),
+        _ => {
+            return Err(PyValueError::new_err(
+                "blockers_indptr and blockers_indices go together: give both or neither",
+            ))
+        }
+    };
+    if ptr.len() != actions + 1 || ptr.first() != Some(&0) {
+        return Err(PyValueError::new_err(format!(
+            "blockers_indptr has {} entries starting at {:?}, expected num_actions + 1 = {} \
+             starting at 0",
+            ptr.len(),
+            ptr.first(),
+            actions + 1
+        )));
+    }
+    let mut out = Vec::with_capacity(actions);
+    for i in 0..actions {
+        let (lo, hi) = (ptr[i], ptr[i + 1]);
+        if lo > hi || hi as usize > idx.len() || lo < 0 {
+            return Err(PyValueError::new_err(format!(
+                "blockers_indptr[{i}..{}] = {lo}..{hi} is not an ascending range within the \
+                 {} blocker indices",
+                i + 1,
+                idx.len()
+            )));
+        }
+        let list = idx[lo as usize..hi as usize]
+            .iter()
+            .enumerate()
+            .map(|(j, &v)| {
+                usize::try_from(v).map_err(|_| {
+                    PyValueError::new_err(format!(
+                        "actions[{i}].blockers[{j}] = {v} is negative; blockers are object \
+                         indices"
+                    ))
+                })
+            })
+            .collect::<PyResult<Vec<usize>>>()?;
+        out.push(list);
+    }
+    if ptr[actions] as usize != idx.len() {
+        return Err(PyValueError::new_err(format!(
+            "blockers_indptr ends at {}, but there are {} blocker indices",
+            ptr[actions],
+            idx.len()
+        )));
+    }
+    Ok(out)
 }
 
 fn solution_dict<'py>(py: Python<'py>, s: &Solution) -> PyResult<Bound<'py, PyDict>> {
@@ -335,7 +407,7 @@ fn solve_heuristic<'py>(
     problem: PyRef<'py, SolverProblem>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = &problem.0;
-    let s = py.detach(|| seqr::heuristic::solve(p));
+    let s = py.detach(|| seqr::heuristic::solve(p)).map_err(solve_err)?;
     solution_dict(py, &s)
 }
 
@@ -346,7 +418,7 @@ fn solve_local<'py>(
     problem: PyRef<'py, SolverProblem>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = &problem.0;
-    let s = py.detach(|| seqr::local::solve(p));
+    let s = py.detach(|| seqr::local::solve(p)).map_err(solve_err)?;
     solution_dict(py, &s)
 }
 

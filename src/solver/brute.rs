@@ -1,7 +1,10 @@
 //! Exhaustive enumeration of every order and every action choice: the test oracle.
 //!
 //! It works on the original action list (no compaction, no bounds, no shared code with
-//! the DP beyond [`Problem`]), so that it checks the DP independently.
+//! the DP beyond [`Problem`]), so that it checks the DP independently. Actions whose
+//! blockers are not all grasped are skipped; the objects it never manages to grasp on any
+//! branch are exactly the unclearable ones, found without the closure the other solvers
+//! share.
 
 use super::{Problem, Solution, SolveError, Stats};
 
@@ -12,6 +15,8 @@ struct Search<'a> {
     best: Vec<usize>,
     best_cost: f64,
     leaves: u64,
+    /// Objects grasped on at least one branch (a bitmask).
+    reached: u64,
 }
 
 impl Search<'_> {
@@ -36,7 +41,12 @@ impl Search<'_> {
             }
             for i in 0..self.by_object[obj].len() {
                 let ai = self.by_object[obj][i];
-                let a = self.p.actions[ai];
+                let p = self.p;
+                let a = &p.actions[ai];
+                if a.blockers.iter().any(|&m| done >> m & 1 == 0) {
+                    continue;
+                }
+                self.reached |= 1 << obj;
                 let step = match at {
                     None => self.p.start_nav[a.base],
                     Some(b) => self.p.nav(b, a.base),
@@ -78,8 +88,15 @@ pub fn solve(p: &Problem, max_leaves: f64) -> Result<Solution, SolveError> {
         best: Vec::new(),
         best_cost: f64::INFINITY,
         leaves: 0,
+        reached: 0,
     };
     s.go(0, None, 0.0);
+    let missing: Vec<usize> = (0..p.num_objects)
+        .filter(|&m| s.reached >> m & 1 == 0)
+        .collect();
+    if !missing.is_empty() {
+        return Err(SolveError::Unclearable(missing));
+    }
     Ok(Solution {
         sequence: s.best,
         cost: s.best_cost,

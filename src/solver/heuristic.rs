@@ -1,30 +1,49 @@
-//! The paper's heuristic baseline.
+//! The paper's heuristic baseline, with blockers.
 //!
 //! From the current pose, go to the base with the lowest navigation cost from which at
-//! least one object not yet grasped can be grasped; grasp every remaining object reachable
-//! from there, each with its cheapest grasp at that base; repeat. Ties go to the lowest
-//! base index and objects at one base are grasped in ascending index, so it is
-//! deterministic.
+//! least one object not yet grasped has an *allowed* option (its blockers all gone); grasp
+//! there every remaining object with an allowed option, each with its cheapest allowed
+//! grasp at that base, in ascending object index, and repeat at that base while those
+//! grasps unlock more; then move on. Ties go to the lowest base index, so it is
+//! deterministic. Without blockers this is exactly the paper's greedy.
 
-use super::{unproven, Compact, Problem, Solution};
+use super::constraints::Grasped;
+use super::{check_clearable, unproven, Compact, Problem, Solution, SolveError};
 
-/// The baseline's sequence as `(object, option index)` pairs.
-pub fn baseline_compact(c: &Compact) -> Vec<(usize, usize)> {
-    // at_base[b] = (object, option index) pairs available at compact base b, by object.
-    let mut at_base: Vec<Vec<(usize, usize)>> = vec![Vec::new(); c.k];
-    for (n, opts) in c.options.iter().enumerate() {
-        for (o, &(b, _, _)) in opts.iter().enumerate() {
-            at_base[b].push((n, o));
+/// The cheapest allowed option of object `n` at base `b`, if any (first of equal ones).
+fn cheapest_allowed(c: &Compact, n: usize, b: usize, done: &Grasped) -> Option<usize> {
+    let mut best: Option<usize> = None;
+    for (o, &(ob, g, _)) in c.options[n].iter().enumerate() {
+        if ob == b && c.allowed(n, o, done) && best.is_none_or(|x| g < c.options[n][x].1) {
+            best = Some(o);
         }
     }
+    best
+}
+
+/// The baseline's sequence as `(object, option index)` pairs. It grasps every clearable
+/// object (all of them when [`Compact::unclearable`] is empty) and stops there.
+pub fn baseline_compact(c: &Compact) -> Vec<(usize, usize)> {
+    // at_base[b] = objects with at least one option at compact base b, ascending.
+    let mut at_base: Vec<Vec<usize>> = vec![Vec::new(); c.k];
+    for (n, opts) in c.options.iter().enumerate() {
+        for (i, &(b, _, _)) in opts.iter().enumerate() {
+            if i == 0 || opts[i - 1].0 != b {
+                at_base[b].push(n);
+            }
+        }
+    }
+    let mut done = Grasped::new(c.n);
     let mut left = vec![true; c.n];
-    let mut remaining = c.n;
     let mut seq = Vec::with_capacity(c.n);
     let mut at: Option<usize> = None;
-    while remaining > 0 {
+    let usable = |n: usize, b: usize, left: &[bool], done: &Grasped| {
+        left[n] && cheapest_allowed(c, n, b, done).is_some()
+    };
+    loop {
         let mut best: Option<(f64, usize)> = None;
         for (b, here) in at_base.iter().enumerate() {
-            if !here.iter().any(|&(n, _)| left[n]) {
+            if !here.iter().any(|&n| usable(n, b, &left, &done)) {
                 continue;
             }
             let d = match at {
@@ -35,23 +54,34 @@ pub fn baseline_compact(c: &Compact) -> Vec<(usize, usize)> {
                 best = Some((d, b));
             }
         }
-        let (_, b) = best.expect("every remaining object has an option");
-        for &(n, o) in &at_base[b] {
-            if left[n] {
-                left[n] = false;
-                remaining -= 1;
-                seq.push((n, o));
+        // Nothing left that can be grasped: done, or only unclearable objects remain.
+        let Some((_, b)) = best else {
+            return seq;
+        };
+        let mut grew = true;
+        while grew {
+            grew = false;
+            for &n in &at_base[b] {
+                if !left[n] {
+                    continue;
+                }
+                if let Some(o) = cheapest_allowed(c, n, b, &done) {
+                    left[n] = false;
+                    done.insert(n);
+                    seq.push((n, o));
+                    grew = true;
+                }
             }
         }
         at = Some(b);
     }
-    seq
 }
 
 /// Run the baseline; the lower bound reported is the static root bound.
-pub fn solve(p: &Problem) -> Solution {
+pub fn solve(p: &Problem) -> Result<Solution, SolveError> {
     let c = Compact::new(p);
-    unproven(&c, &baseline_compact(&c))
+    check_clearable(&c)?;
+    Ok(unproven(&c, &baseline_compact(&c)))
 }
 
 #[cfg(test)]
@@ -72,30 +102,14 @@ mod tests {
             nav,
             None,
             vec![
-                Action {
-                    object: 0,
-                    base: 0,
-                    cost: 1.0,
-                },
-                Action {
-                    object: 1,
-                    base: 1,
-                    cost: 1.0,
-                },
-                Action {
-                    object: 2,
-                    base: 1,
-                    cost: 2.0,
-                },
-                Action {
-                    object: 2,
-                    base: 2,
-                    cost: 3.0,
-                },
+                Action::new(0, 0, 1.0),
+                Action::new(1, 1, 1.0),
+                Action::new(2, 1, 2.0),
+                Action::new(2, 2, 3.0),
             ],
         )
         .unwrap();
-        let s = solve(&p);
+        let s = solve(&p).unwrap();
         // Base 2 first (closest), grabbing object 2; then base 1 (object 1); then base 0.
         assert_eq!(s.sequence, vec![3, 1, 0]);
         assert_eq!(s.cost, 0.5 + 3.0 + 4.0 + 1.0 + 1.0 + 1.0);

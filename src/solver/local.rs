@@ -2,28 +2,54 @@
 //! order (a shortest path through the order's layers), then relocate segments of one to
 //! three objects and reverse segments while that lowers the cost; repeat until neither
 //! helps. It gives the DP a tight incumbent and is a usable heuristic beyond DP sizes.
+//!
+//! Blockers: the shortest path only uses, at each position, options whose blockers are
+//! among the objects earlier in the order, and a move that makes the order infeasible
+//! costs +inf ([`Compact::cost_of`]), so it is never accepted: a feasible start stays
+//! feasible.
 
-use super::{heuristic, unproven, Compact, Problem, Solution};
+use super::constraints::Grasped;
+use super::{check_clearable, heuristic, unproven, Compact, Problem, Solution, SolveError};
 
 /// Rounds of improvement the local search runs by default (it usually converges sooner).
 pub const DEFAULT_ROUNDS: usize = 100;
 
-/// The cheapest option per object for a fixed object order, and its cost.
+/// The cheapest allowed option per object for a fixed object order, and its cost (+inf
+/// when some object of the order has no allowed option at its position).
 pub fn best_options(c: &Compact, order: &[usize]) -> (Vec<(usize, usize)>, f64) {
     if order.is_empty() {
         return (Vec::new(), 0.0);
     }
     let mut dist: Vec<Vec<f64>> = Vec::with_capacity(order.len());
     let mut back: Vec<Vec<usize>> = Vec::with_capacity(order.len());
+    let mut done = Grasped::new(c.n);
     let first = &c.options[order[0]];
-    dist.push(first.iter().map(|&(b, g, _)| c.start[b] + g).collect());
+    dist.push(
+        first
+            .iter()
+            .enumerate()
+            .map(|(o, &(b, g, _))| {
+                if c.allowed(order[0], o, &done) {
+                    c.start[b] + g
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect(),
+    );
     back.push(vec![0; first.len()]);
     for w in order.windows(2) {
+        done.insert(w[0]);
         let (prev, cur) = (&c.options[w[0]], &c.options[w[1]]);
         let pd = dist.last().expect("one layer per object");
         let mut d = Vec::with_capacity(cur.len());
         let mut bk = Vec::with_capacity(cur.len());
-        for &(b, g, _) in cur {
+        for (o, &(b, g, _)) in cur.iter().enumerate() {
+            if !c.allowed(w[1], o, &done) {
+                d.push(f64::INFINITY);
+                bk.push(0);
+                continue;
+            }
             let (mut best, mut arg) = (f64::INFINITY, 0);
             for (i, &(pb, _, _)) in prev.iter().enumerate() {
                 let v = pd[i] + c.nav(pb, b);
@@ -113,12 +139,13 @@ pub fn improve(c: &Compact, seq: &[(usize, usize)], max_rounds: usize) -> Vec<(u
 }
 
 /// The baseline followed by local search.
-pub fn solve(p: &Problem) -> Solution {
+pub fn solve(p: &Problem) -> Result<Solution, SolveError> {
     let c = Compact::new(p);
-    unproven(
+    check_clearable(&c)?;
+    Ok(unproven(
         &c,
         &improve(&c, &heuristic::baseline_compact(&c), DEFAULT_ROUNDS),
-    )
+    ))
 }
 
 #[cfg(test)]

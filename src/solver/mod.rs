@@ -12,6 +12,7 @@
 
 pub mod bounds;
 pub mod brute;
+pub mod constraints;
 pub mod dp;
 pub mod heuristic;
 pub mod local;
@@ -80,6 +81,9 @@ pub enum SolveError {
     TooLarge(String),
     /// A sequence handed in (e.g. an incumbent) is not a plan of this problem.
     Invalid(ProblemError),
+    /// These objects (ascending) cannot be grasped by any plan: every action of each waits
+    /// on a blocker that cannot be grasped first (a cycle, or a chain ending in one).
+    Unclearable(Vec<usize>),
 }
 
 fn gib(b: u64) -> f64 {
@@ -104,6 +108,17 @@ impl fmt::Display for SolveError {
             ),
             SolveError::TooLarge(m) => f.write_str(m),
             SolveError::Invalid(e) => write!(f, "{e}"),
+            SolveError::Unclearable(objs) => {
+                let list: Vec<String> = objs.iter().map(|o| o.to_string()).collect();
+                write!(
+                    f,
+                    "object(s) {} cannot be cleared: every action of each is blocked by an \
+                     object that cannot be grasped before it (a cycle of blockers); remove or \
+                     correct those blockers, or use tableclear.planning.solve(), which plans \
+                     the clearable objects and reports the rest",
+                    list.join(", ")
+                )
+            }
         }
     }
 }
@@ -113,6 +128,16 @@ impl std::error::Error for SolveError {}
 impl From<ProblemError> for SolveError {
     fn from(e: ProblemError) -> Self {
         SolveError::Invalid(e)
+    }
+}
+
+/// Refuse a problem in which some object cannot be cleared.
+pub(crate) fn check_clearable(c: &Compact) -> Result<(), SolveError> {
+    let left = c.unclearable();
+    if left.is_empty() {
+        Ok(())
+    } else {
+        Err(SolveError::Unclearable(left))
     }
 }
 

@@ -3,16 +3,35 @@
 //! Objects `0..N` must each be grasped once through one of their actions `(object, base,
 //! grasp cost)`. A plan is an ordered list of action indices; its cost is
 //! `start_nav[b1] + Σ grasp + Σ nav[b(i-1)][b(i)] (+ end_nav[bN])`, with `nav[b][b] = 0`
-//! so that consecutive grasps from one base cost no navigation.
+//! so that consecutive grasps from one base cost no navigation. An action may carry
+//! blockers, objects that must be grasped before it (see [`constraints::blockers`]).
 
 use std::fmt;
 
-/// One way of grasping an object: stand at `base`, spend `cost` seconds.
-#[derive(Clone, Copy, Debug, PartialEq)]
+use super::constraints::blockers::dominates;
+use super::constraints::{self, Blockers, Grasped};
+
+/// One way of grasping an object: stand at `base`, spend `cost` seconds, once every
+/// object in `blockers` is gone.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Action {
     pub object: usize,
     pub base: usize,
     pub cost: f64,
+    /// Objects that must all have been grasped before this action (never `object`).
+    pub blockers: Vec<usize>,
+}
+
+impl Action {
+    /// An action without blockers.
+    pub fn new(object: usize, base: usize, cost: f64) -> Action {
+        Action {
+            object,
+            base,
+            cost,
+            blockers: Vec::new(),
+        }
+    }
 }
 
 /// A validated problem instance. Matrices are row-major: `nav[i * num_bases + j]`.
@@ -116,6 +135,7 @@ impl Problem {
                     a.cost, a.object
                 )));
             }
+            constraints::blockers::validate(i, a.object, &a.blockers, num_objects)?;
             has_action[a.object] = true;
         }
         if let Some(n) = has_action.iter().position(|h| !h) {
@@ -136,9 +156,25 @@ impl Problem {
         self.nav[i * self.num_bases + j]
     }
 
-    /// Cost of a sequence of action indices, checking that it grasps every object once.
+    /// The objects no plan can grasp (their every action waits, directly or through a
+    /// chain, on an object that cannot be grasped), ascending; empty for most problems.
+    pub fn unclearable(&self) -> Vec<usize> {
+        let bl: Vec<Blockers> = self
+            .actions
+            .iter()
+            .map(|a| Blockers::new(&a.blockers))
+            .collect();
+        constraints::unclearable(
+            self.num_objects,
+            self.actions.iter().zip(&bl).map(|(a, b)| (a.object, b)),
+        )
+    }
+
+    /// Cost of a sequence of action indices, checking that it grasps every object once
+    /// and takes no action before its blockers are gone.
     pub fn evaluate(&self, seq: &[usize]) -> Result<f64, ProblemError> {
         let mut seen = vec![false; self.num_objects];
+        let mut done = Grasped::new(self.num_objects);
         let mut cost = 0.0;
         let mut at: Option<usize> = None;
         for &ai in seq {
@@ -152,6 +188,13 @@ impl Problem {
                     a.object
                 )));
             }
+            if let Some(m) = a.blockers.iter().copied().find(|&m| !done.has(m)) {
+                return Err(ProblemError(format!(
+                    "action {ai} grasps object {} before its blocker object {m} is gone",
+                    a.object
+                )));
+            }
+            done.insert(a.object);
             cost += match at {
                 None => self.start_nav[a.base],
                 Some(b) => self.nav(b, a.base),
@@ -170,7 +213,9 @@ impl Problem {
 }
 
 /// The problem re-indexed over the bases that host at least one action ("compact bases"),
-/// with duplicate `(object, base)` actions reduced to the cheapest one.
+/// with duplicate `(object, base)` actions reduced to their Pareto set: an action is
+/// dropped only if another at the same base is no more expensive and has a subset of its
+/// blockers (of equal ones the first is kept). Without blockers that is the cheapest one.
 #[derive(Clone, Debug)]
 pub struct Compact {
     pub n: usize,
@@ -180,8 +225,11 @@ pub struct Compact {
     /// `k * k`, row-major.
     pub nav: Vec<f64>,
     pub end: Option<Vec<f64>>,
-    /// Per object: `(compact base, grasp cost, original action index)`, ascending base.
+    /// Per object: `(compact base, grasp cost, original action index)`, ascending base
+    /// (several per base only when blockers differ), then ascending action index.
     pub options: Vec<Vec<(usize, f64, usize)>>,
+    /// The blockers of each option, parallel to `options`.
+    pub blockers: Vec<Vec<Blockers>>,
 }
 
 impl Compact {
@@ -203,19 +251,48 @@ impl Compact {
                 nav[i * k + j] = p.nav(bi, bj);
             }
         }
-        let mut options: Vec<Vec<(usize, f64, usize)>> = vec![Vec::new(); p.num_objects];
+        type Opt = ((usize, f64, usize), Blockers);
+        let mut per: Vec<Vec<Opt>> = vec![Vec::new(); p.num_objects];
         for (ai, a) in p.actions.iter().enumerate() {
             let c = index[a.base];
-            let opts = &mut options[a.object];
-            match opts.iter_mut().find(|o| o.0 == c) {
-                // Strict `<` keeps the first of equal-cost duplicates: deterministic.
-                Some(o) if a.cost < o.1 => *o = (c, a.cost, ai),
-                Some(_) => {}
-                None => opts.push((c, a.cost, ai)),
+            let bl = Blockers::new(&a.blockers);
+            let opts = &mut per[a.object];
+            // An earlier option that dominates this one wins (ties: the first is kept).
+            if opts
+                .iter()
+                .any(|(o, ob)| o.0 == c && dominates(o.1, ob, a.cost, &bl))
+            {
+                continue;
+            }
+            // Otherwise the new one replaces those it dominates, at the first one's place.
+            let mut slot = None;
+            let mut i = 0;
+            while i < opts.len() {
+                let (o, ob) = &opts[i];
+                if o.0 == c && dominates(a.cost, &bl, o.1, ob) {
+                    if slot.is_none() {
+                        slot = Some(i);
+                        i += 1;
+                    } else {
+                        opts.remove(i);
+                    }
+                } else {
+                    i += 1;
+                }
+            }
+            let new = ((c, a.cost, ai), bl);
+            match slot {
+                Some(i) => opts[i] = new,
+                None => opts.push(new),
             }
         }
-        for o in &mut options {
-            o.sort_by_key(|x| x.0);
+        let mut options = Vec::with_capacity(p.num_objects);
+        let mut blockers = Vec::with_capacity(p.num_objects);
+        for mut o in per {
+            o.sort_by_key(|x| (x.0 .0, x.0 .2));
+            let (opts, bls): (Vec<_>, Vec<_>) = o.into_iter().unzip();
+            options.push(opts);
+            blockers.push(bls);
         }
         Compact {
             n: p.num_objects,
@@ -227,7 +304,25 @@ impl Compact {
                 .map(|e| base_of.iter().map(|&b| e[b]).collect()),
             nav,
             options,
+            blockers,
         }
+    }
+
+    /// The objects no plan can grasp, ascending (see [`constraints::clearable`]).
+    pub fn unclearable(&self) -> Vec<usize> {
+        constraints::unclearable(
+            self.n,
+            self.blockers
+                .iter()
+                .enumerate()
+                .flat_map(|(n, bl)| bl.iter().map(move |b| (n, b))),
+        )
+    }
+
+    /// Whether option `o` of object `n` may be taken once the objects in `done` are gone.
+    #[inline]
+    pub fn allowed(&self, n: usize, o: usize, done: &Grasped) -> bool {
+        self.blockers[n][o].allows(done)
     }
 
     #[inline]
@@ -240,11 +335,17 @@ impl Compact {
         self.end.as_ref().map_or(0.0, |e| e[b])
     }
 
-    /// Cost of a partial sequence, without the end pose.
+    /// Cost of a partial sequence, without the end pose; +inf when an option is taken
+    /// before its blockers are gone (so that no search ever accepts such a sequence).
     pub fn cost_of_prefix(&self, seq: &[(usize, usize)]) -> f64 {
         let mut cost = 0.0;
         let mut at: Option<usize> = None;
+        let mut done = Grasped::new(self.n);
         for &(n, o) in seq {
+            if !self.allowed(n, o, &done) {
+                return f64::INFINITY;
+            }
+            done.insert(n);
             let (b, g, _) = self.options[n][o];
             cost += match at {
                 None => self.start[b],
@@ -279,21 +380,9 @@ mod tests {
             vec![0.0, 3.0, 4.0, 0.0],
             Some(vec![0.5, 0.25]),
             vec![
-                Action {
-                    object: 0,
-                    base: 0,
-                    cost: 5.0,
-                },
-                Action {
-                    object: 1,
-                    base: 1,
-                    cost: 6.0,
-                },
-                Action {
-                    object: 1,
-                    base: 0,
-                    cost: 7.0,
-                },
+                Action::new(0, 0, 5.0),
+                Action::new(1, 1, 6.0),
+                Action::new(1, 0, 7.0),
             ],
         )
         .unwrap()
@@ -344,13 +433,103 @@ mod tests {
     #[test]
     fn compact_keeps_cheapest_duplicate() {
         let mut p = tiny();
-        p.actions.push(Action {
-            object: 1,
-            base: 1,
-            cost: 2.0,
-        });
+        p.actions.push(Action::new(1, 1, 2.0));
         let c = Compact::new(&p);
         assert_eq!(c.k, 2);
         assert_eq!(c.options[1], vec![(0, 7.0, 2), (1, 2.0, 3)]);
+    }
+
+    #[test]
+    fn blockers_are_validated_with_field_value_and_object() {
+        let p = tiny();
+        let bad = |i: usize, bl: Vec<usize>| {
+            let mut q = p.clone();
+            q.actions[i].blockers = bl;
+            Problem::new(2, 2, q.start_nav, q.nav, q.end_nav, q.actions)
+                .unwrap_err()
+                .0
+        };
+        let e = bad(0, vec![7]);
+        assert!(
+            e.contains("actions[0].blockers[0] = 7") && e.contains("0..2"),
+            "{e}"
+        );
+        let e = bad(2, vec![1]);
+        assert!(
+            e.contains("actions[2].blockers[0] = 1") && e.contains("own"),
+            "{e}"
+        );
+        let e = bad(1, vec![0, 0]);
+        assert!(
+            e.contains("actions[1].blockers[1] = 0") && e.contains("twice"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn evaluate_rejects_a_grasp_before_its_blocker() {
+        let mut p = tiny();
+        // Object 1 from base 1 only after object 0.
+        p.actions[1].blockers = vec![0];
+        assert_eq!(p.evaluate(&[0, 1]).unwrap(), 1.0 + 5.0 + 3.0 + 6.0 + 0.25);
+        let e = p.evaluate(&[1, 0]).unwrap_err().0;
+        assert!(
+            e.contains("action 1 grasps object 1 before its blocker object 0"),
+            "{e}"
+        );
+        // The unblocked action of object 1 may go first.
+        assert_eq!(p.evaluate(&[2, 0]).unwrap(), 1.0 + 7.0 + 5.0 + 0.5);
+        let c = Compact::new(&p);
+        assert_eq!(c.cost_of(&[(1, 1), (0, 0)]), f64::INFINITY);
+        assert_eq!(c.cost_of(&[(0, 0), (1, 1)]), p.evaluate(&[0, 1]).unwrap());
+        assert!(p.unclearable().is_empty());
+        p.actions[0].blockers = vec![1];
+        p.actions[2].blockers = vec![0];
+        assert_eq!(p.unclearable(), vec![0, 1]);
+    }
+
+    #[test]
+    fn compact_keeps_the_pareto_set_per_base() {
+        let p = Problem::new(
+            3,
+            1,
+            vec![0.0],
+            vec![0.0],
+            None,
+            vec![
+                Action::new(0, 0, 1.0),
+                Action {
+                    blockers: vec![1],
+                    ..Action::new(0, 0, 0.5)
+                },
+                Action {
+                    blockers: vec![1, 2],
+                    ..Action::new(0, 0, 0.5)
+                }, // dominated by 1
+                Action {
+                    blockers: vec![2],
+                    ..Action::new(0, 0, 2.0)
+                }, // dominated by 0
+                Action {
+                    blockers: vec![2],
+                    ..Action::new(0, 0, 0.25)
+                },
+                Action::new(1, 0, 3.0),
+                Action::new(1, 0, 3.0), // equal: the first stays
+                Action {
+                    blockers: vec![0],
+                    ..Action::new(2, 0, 1.0)
+                },
+                Action::new(2, 0, 1.0), // dominates the previous one
+            ],
+        )
+        .unwrap();
+        let c = Compact::new(&p);
+        let idx = |n: usize| c.options[n].iter().map(|o| o.2).collect::<Vec<_>>();
+        assert_eq!(idx(0), vec![0, 1, 4]);
+        assert_eq!(c.blockers[0][1].objects(), &[1]);
+        assert_eq!(idx(1), vec![5]);
+        assert_eq!(idx(2), vec![8]);
+        assert!(c.blockers[2][0].is_empty());
     }
 }

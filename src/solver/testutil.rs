@@ -49,12 +49,38 @@ pub fn random_problem(seed: u64, n: usize, k: usize) -> Problem {
         for _ in 0..m {
             let base = r.below(k as u64) as usize;
             let cost = val(&mut r, 5);
-            actions.push(Action {
-                object: o,
-                base,
-                cost,
-            });
+            actions.push(Action::new(o, base, cost));
         }
     }
     Problem::new(n, k, start, nav, end, actions).expect("valid random problem")
+}
+
+/// A [`random_problem`] whose actions get random blockers (0-2 other objects each, at a
+/// per-instance density, none at density 0) and, for some, a second action at the same
+/// base with other blockers and cost, so that Pareto options and blocker cycles (hence
+/// unclearable objects) both occur.
+pub fn random_blocked_problem(seed: u64, n: usize, k: usize) -> Problem {
+    let p = random_problem(seed, n, k);
+    let mut r = Lcg::new(seed ^ 0x0B10_C4E5);
+    let density = r.below(4);
+    let mut actions = Vec::new();
+    for a in p.actions {
+        let copies = if r.below(4) == 0 { 2 } else { 1 };
+        for c in 0..copies {
+            let mut b = a.clone();
+            if c > 0 {
+                b.cost = (a.cost * 0.5 + r.below(3) as f64).max(0.0);
+            }
+            if n > 1 && r.below(4) < density {
+                for _ in 0..1 + r.below(2) {
+                    let m = r.below(n as u64) as usize;
+                    if m != b.object && !b.blockers.contains(&m) {
+                        b.blockers.push(m);
+                    }
+                }
+            }
+            actions.push(b);
+        }
+    }
+    Problem::new(n, k, p.start_nav, p.nav, p.end_nav, actions).expect("valid blocked problem")
 }

@@ -17,10 +17,16 @@
 //! backwards by recomputing which predecessor produced each stored value (bit-exact, as
 //! the forward pass used the same arithmetic), so no predecessor table is kept.
 //!
-//! Room to grow: the state is `(S, b)` and the transition "add object n from one of its
-//! options". Precedence ("n only once m is gone") is a filter on `n` given `S` in the
-//! extend phase, which keeps every argument above valid (the bound stays admissible).
-//! A tray capacity adds the tray load to the state (or, with unit loads, `|S| mod cap`,
+//! Constraints are filters on the transition "add object n from one of its options" given
+//! `S` ([`crate::solver::constraints`]). Blockers are one: in the extend phase an option of
+//! `n` is used only when its blockers lie in `T - n` (a bitmask test), so an object has
+//! several options per base when their blockers differ (the Pareto set of [`Compact`]).
+//! A filter only removes plans: every relaxation behind [`Bounds`] and [`SubsetBound`]
+//! still bounds the plans that remain, so the bounds stay admissible and pruning against
+//! a (feasible) incumbent stays exact. Problems where some object cannot be cleared at
+//! all are refused up front ([`SolveError::Unclearable`]).
+//!
+//! Room to grow: a tray capacity adds the tray load to the state (or, with unit loads, `|S| mod cap`,
 //! which the layer already knows) and a drop-off leg to the relaxation when it is full.
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -30,6 +36,17 @@ use rayon::prelude::*;
 
 use super::bounds::{Bounds, SubsetBound};
 use super::{heuristic, local, to_actions, Compact, Problem, Solution, SolveError, Stats};
+
+mod kernel;
+mod layout;
+mod reconstruct;
+#[cfg(test)]
+mod tests;
+
+use kernel::relax;
+pub use kernel::triangle_slack;
+use layout::{for_bits, Layout};
+use reconstruct::reconstruct;
 
 /// Knobs of the exact solver.
 #[derive(Clone, Debug)]
@@ -82,13 +99,17 @@ fn binom(n: u64, k: u64) -> u64 {
 }
 
 /// Number of (subset, base) table entries, in closed form: a base hosting options of m
-/// objects appears in every subset except the 2^(n-m) that avoid all of them.
+/// objects appears in every subset except the 2^(n-m) that avoid all of them. An object
+/// with several options at one base (different blockers) counts once there.
 fn state_entries(c: &Compact) -> u64 {
     let n = c.n as u64;
     let mut count = vec![0u64; c.k];
     for opts in &c.options {
-        for &(b, _, _) in opts {
-            count[b] += 1;
+        for (i, &(b, _, _)) in opts.iter().enumerate() {
+            // Options are sorted by base: count each base of an object once.
+            if i == 0 || opts[i - 1].0 != b {
+                count[b] += 1;
+            }
         }
     }
     count.iter().map(|&m| (1u64 << n) - (1u64 << (n - m))).sum()
@@ -104,113 +125,6 @@ fn estimate(c: &Compact) -> u64 {
     let max_layer = binom(n, n / 2);
     let words = c.k.div_ceil(64) as u64;
     subsets * (4 + 4 + 8) + entries * 8 + max_layer * (c.k as u64 * 8 + 1 + 16) + n * words * 8
-}
-
-struct Layout {
-    words: usize,
-    /// Subsets ordered by popcount, then value.
-    masks: Vec<u32>,
-    layer_start: Vec<usize>,
-    rank_in_layer: Vec<u32>,
-    /// Table offset of each subset, in `masks` order (one extra at the end).
-    offsets: Vec<usize>,
-    /// Per object, the bitset of compact bases it has options at (`n * words`).
-    obj_bits: Vec<u64>,
-}
-
-impl Layout {
-    fn new(c: &Compact) -> Layout {
-        let n = c.n;
-        let words = c.k.div_ceil(64).max(1);
-        let mut obj_bits = vec![0u64; n * words];
-        for (o, opts) in c.options.iter().enumerate() {
-            for &(b, _, _) in opts {
-                obj_bits[o * words + b / 64] |= 1 << (b % 64);
-            }
-        }
-        let total = 1usize << n;
-        let mut layer_start = vec![0usize; n + 2];
-        for m in 0..total {
-            layer_start[(m as u32).count_ones() as usize + 1] += 1;
-        }
-        for l in 1..=n + 1 {
-            layer_start[l] += layer_start[l - 1];
-        }
-        let mut fill = layer_start.clone();
-        let mut masks = vec![0u32; total];
-        let mut rank_in_layer = vec![0u32; total];
-        for (m, rank) in rank_in_layer.iter_mut().enumerate() {
-            let l = (m as u32).count_ones() as usize;
-            masks[fill[l]] = m as u32;
-            *rank = (fill[l] - layer_start[l]) as u32;
-            fill[l] += 1;
-        }
-        let mut lay = Layout {
-            words,
-            masks,
-            layer_start,
-            rank_in_layer,
-            offsets: Vec::new(),
-            obj_bits,
-        };
-        let sizes: Vec<usize> = lay
-            .masks
-            .par_iter()
-            .with_min_len(1024)
-            .map_init(
-                || vec![0u64; words],
-                |u, &m| {
-                    lay.union(m, u);
-                    u.iter().map(|w| w.count_ones() as usize).sum()
-                },
-            )
-            .collect();
-        let mut offsets = Vec::with_capacity(total + 1);
-        let mut acc = 0usize;
-        offsets.push(0);
-        for s in sizes {
-            acc += s;
-            offsets.push(acc);
-        }
-        lay.offsets = offsets;
-        lay
-    }
-
-    fn union(&self, mask: u32, out: &mut [u64]) {
-        out.fill(0);
-        let mut m = mask;
-        while m != 0 {
-            let o = m.trailing_zeros() as usize;
-            m &= m - 1;
-            let bits = &self.obj_bits[o * self.words..(o + 1) * self.words];
-            for (x, y) in out.iter_mut().zip(bits) {
-                *x |= y;
-            }
-        }
-    }
-
-    fn index(&self, mask: u32) -> usize {
-        self.layer_start[mask.count_ones() as usize] + self.rank_in_layer[mask as usize] as usize
-    }
-
-    fn range(&self, mask: u32) -> std::ops::Range<usize> {
-        let i = self.index(mask);
-        self.offsets[i]..self.offsets[i + 1]
-    }
-}
-
-/// Visit the set bits of a bitset in ascending order with their rank.
-#[inline]
-fn for_bits(u: &[u64], mut f: impl FnMut(usize, usize)) {
-    let mut pos = 0;
-    for (w, &word) in u.iter().enumerate() {
-        let mut x = word;
-        while x != 0 {
-            f(pos, w * 64 + x.trailing_zeros() as usize);
-            pos += 1;
-            x &= x - 1;
-        }
-    }
 }
 
 // How many of the cheapest sources the dominance pass relaxes first.
@@ -250,53 +164,6 @@ impl Tally {
     }
 }
 
-/// The largest violation of the triangle inequality, `max_ij nav[i][j] - min_m (nav[i][m]
-/// + nav[m][j])` (0 for a metric; about 1 for rounded Euclidean TSPLIB distances).
-pub fn triangle_slack(nav: &[f64], k: usize) -> f64 {
-    let mut via = vec![INF; k];
-    let mut slack = 0.0f64;
-    for i in 0..k {
-        via.fill(INF);
-        for m in 0..k {
-            relax(&mut via, &nav[m * k..(m + 1) * k], nav[i * k + m]);
-        }
-        for (v, d) in via.iter().zip(&nav[i * k..(i + 1) * k]) {
-            slack = slack.max(d - v);
-        }
-    }
-    slack
-}
-
-/// `row[j] = min(row[j], v + nav[j])`: the min-plus kernel, where the DP spends its time.
-#[inline(always)]
-fn relax_portable(row: &mut [f64], nav: &[f64], v: f64) {
-    for (r, &w) in row.iter_mut().zip(nav) {
-        let x = v + w;
-        // A select rather than f64::min, which the compiler turns into packed minimums.
-        *r = if x < *r { x } else { *r };
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn relax_avx2(row: &mut [f64], nav: &[f64], v: f64) {
-    relax_portable(row, nav, v);
-}
-
-#[inline]
-fn relax(row: &mut [f64], nav: &[f64], v: f64) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        // Wheels target baseline x86-64; use 4-wide AVX2 when the CPU has it.
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked just above.
-            unsafe { relax_avx2(row, nav, v) };
-            return;
-        }
-    }
-    relax_portable(row, nav, v);
-}
-
 /// Solve exactly (unless the time limit strikes); see the module documentation.
 pub fn solve(p: &Problem, opt: &DpOptions) -> Result<Solution, SolveError> {
     let t0 = Instant::now();
@@ -309,6 +176,7 @@ pub fn solve(p: &Problem, opt: &DpOptions) -> Result<Solution, SolveError> {
             c.n
         )));
     }
+    super::check_clearable(&c)?;
     let bytes = estimate(&c);
     if bytes > opt.memory_budget {
         return Err(SolveError::MemoryBudget {
@@ -499,12 +367,17 @@ pub fn solve(p: &Problem, opt: &DpOptions) -> Result<Solution, SolveError> {
                     while m != 0 {
                         let obj = m.trailing_zeros() as usize;
                         m &= m - 1;
-                        let r = lay.rank_in_layer[(t ^ (1 << obj)) as usize] as usize;
+                        let s = t ^ (1 << obj);
+                        let r = lay.rank_in_layer[s as usize] as usize;
                         if !al[r] {
                             continue;
                         }
                         let row = &dd[r * k..(r + 1) * k];
-                        for &(b, g, _) in &c.options[obj] {
+                        let bl = &c.blockers[obj];
+                        for (o, &(b, g, _)) in c.options[obj].iter().enumerate() {
+                            if !bl[o].allows_mask(s as u64) {
+                                continue;
+                            }
                             let pos = cum[b / 64]
                                 + (u[b / 64] & ((1u64 << (b % 64)) - 1)).count_ones() as usize;
                             let v = row[b] + g;
@@ -555,257 +428,4 @@ pub fn solve(p: &Problem, opt: &DpOptions) -> Result<Solution, SolveError> {
         lower_bound: if optimal { cost } else { ub },
         stats,
     })
-}
-
-// Walk back from (full set, base b) by finding, at each step, a predecessor whose stored
-// value reproduces the current one with the forward pass's exact arithmetic.
-fn reconstruct(
-    c: &Compact,
-    lay: &Layout,
-    table: &[f64],
-    full: u32,
-    mut b: usize,
-    mut v: f64,
-) -> Vec<(usize, usize)> {
-    let mut seq = Vec::with_capacity(c.n);
-    let mut t = full;
-    let mut u = vec![0u64; lay.words];
-    'outer: while t != 0 {
-        let mut m = t;
-        while m != 0 {
-            let obj = m.trailing_zeros() as usize;
-            m &= m - 1;
-            let Some(o) = c.options[obj].iter().position(|x| x.0 == b) else {
-                continue;
-            };
-            let g = c.options[obj][o].1;
-            let s = t ^ (1 << obj);
-            if s == 0 {
-                if c.start[b] + g == v {
-                    seq.push((obj, o));
-                    break 'outer;
-                }
-                continue;
-            }
-            lay.union(s, &mut u);
-            let vals = &table[lay.range(s)];
-            let mut found = None;
-            for_bits(&u, |pos, pb| {
-                if found.is_none() && vals[pos] != INF && (vals[pos] + c.nav(pb, b)) + g == v {
-                    found = Some((pb, vals[pos]));
-                }
-            });
-            if let Some((pb, pv)) = found {
-                seq.push((obj, o));
-                (t, b, v) = (s, pb, pv);
-                continue 'outer;
-            }
-        }
-        unreachable!("every stored DP value has a predecessor");
-    }
-    seq.reverse();
-    seq
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::solver::testutil::random_problem;
-    use crate::solver::{brute, heuristic, local};
-
-    #[test]
-    fn matches_brute_force_on_random_small_instances() {
-        for seed in 0..1500u64 {
-            let p = random_problem(seed, 1 + (seed % 6) as usize, 1 + (seed % 7) as usize);
-            let exact = brute::solve(&p, 1e8).unwrap();
-            let dp = solve(&p, &DpOptions::default()).unwrap();
-            assert!(dp.optimal, "seed {seed}");
-            let tol = 1e-9 * exact.cost.max(1.0);
-            assert!(
-                (dp.cost - exact.cost).abs() <= tol,
-                "seed {seed}: dp {} brute {}",
-                dp.cost,
-                exact.cost
-            );
-            assert_eq!(p.evaluate(&dp.sequence).unwrap(), dp.cost, "seed {seed}");
-            assert!(dp.cost <= heuristic::solve(&p).cost + tol, "seed {seed}");
-            assert!(dp.cost <= local::solve(&p).cost + tol, "seed {seed}");
-            assert!(
-                heuristic::solve(&p).lower_bound <= exact.cost + tol,
-                "seed {seed}"
-            );
-        }
-    }
-
-    #[test]
-    fn subset_bound_keeps_the_optimum() {
-        for seed in 0..1500u64 {
-            let p = random_problem(seed, 1 + (seed % 6) as usize, 1 + (seed % 7) as usize);
-            let exact = brute::solve(&p, 1e8).unwrap();
-            let opt = DpOptions {
-                subset_bound: true,
-                ..DpOptions::default()
-            };
-            let dp = solve(&p, &opt).unwrap();
-            assert!(dp.optimal && dp.stats.subset_bound);
-            assert!(
-                (dp.cost - exact.cost).abs() <= 1e-9 * exact.cost.max(1.0),
-                "seed {seed}"
-            );
-        }
-    }
-
-    #[test]
-    fn dominance_on_metric_instances_matches_brute_force() {
-        let mut used = 0;
-        for seed in 0..800u64 {
-            let p = metric_closure(random_problem(
-                seed,
-                1 + (seed % 6) as usize,
-                1 + (seed % 7) as usize,
-            ));
-            let exact = brute::solve(&p, 1e8).unwrap();
-            let opt = DpOptions {
-                dominance: Some(true),
-                ..DpOptions::default()
-            };
-            let dp = solve(&p, &opt).unwrap();
-            assert!(
-                dp.stats.triangle_slack.unwrap() < 1e-12,
-                "seed {seed}: closure is metric"
-            );
-            used += dp.stats.dominated;
-            assert!(
-                (dp.cost - exact.cost).abs() <= 1e-9 * exact.cost.max(1.0),
-                "seed {seed}"
-            );
-        }
-        assert!(used > 0, "dominance never triggered");
-        // Dominance with the slack of a non-metric matrix stays exact.
-        for seed in 0..400u64 {
-            let p = random_problem(seed, 1 + (seed % 6) as usize, 1 + (seed % 7) as usize);
-            let exact = brute::solve(&p, 1e8).unwrap();
-            let opt = DpOptions {
-                dominance: Some(true),
-                ..DpOptions::default()
-            };
-            let dp = solve(&p, &opt).unwrap();
-            assert!(
-                (dp.cost - exact.cost).abs() <= 1e-9 * exact.cost.max(1.0),
-                "seed {seed}"
-            );
-        }
-        // 0 -> 1 -> 2 costs 2 but 0 -> 2 costs 5: slack 3.
-        let nav = [0.0, 1.0, 5.0, 1.0, 0.0, 1.0, 5.0, 1.0, 0.0];
-        assert_eq!(triangle_slack(&nav, 3), 3.0);
-    }
-
-    fn metric_closure(mut p: Problem) -> Problem {
-        crate::navigation::min_plus_closure(&mut p.nav, p.num_bases);
-        p
-    }
-
-    #[test]
-    fn larger_instances_agree_with_local_search_bound_and_are_deterministic() {
-        for seed in 0..20u64 {
-            let p = random_problem(1000 + seed, 9, 12);
-            let a = solve(&p, &DpOptions::default()).unwrap();
-            let b = solve(&p, &DpOptions::default()).unwrap();
-            assert_eq!(a, b);
-            assert!(a.cost <= local::solve(&p).cost);
-            // With the weaker greedy incumbent (no local search) the answer must be the same.
-            let no_prune = solve(
-                &p,
-                &DpOptions {
-                    local_rounds: 0,
-                    ..DpOptions::default()
-                },
-            )
-            .unwrap();
-            assert!((no_prune.cost - a.cost).abs() < 1e-9);
-        }
-    }
-
-    #[test]
-    fn cutoff_below_optimum_proves_a_bound_only() {
-        let p = random_problem(7, 5, 6);
-        let opt = solve(&p, &DpOptions::default()).unwrap();
-        let s = solve(
-            &p,
-            &DpOptions {
-                cutoff: Some(opt.cost - 1.0),
-                ..DpOptions::default()
-            },
-        )
-        .unwrap();
-        assert!(!s.optimal || s.cost <= opt.cost - 1.0);
-        assert!(s.lower_bound <= opt.cost);
-        let s = solve(
-            &p,
-            &DpOptions {
-                cutoff: Some(opt.cost + 1.0),
-                ..DpOptions::default()
-            },
-        )
-        .unwrap();
-        assert!(s.optimal && (s.cost - opt.cost).abs() < 1e-9);
-    }
-
-    #[test]
-    fn time_limit_returns_incumbent_with_valid_bound() {
-        let p = random_problem(11, 12, 40);
-        let exact = solve(&p, &DpOptions::default()).unwrap();
-        let s = solve(
-            &p,
-            &DpOptions {
-                time_limit: Some(Duration::ZERO),
-                ..DpOptions::default()
-            },
-        )
-        .unwrap();
-        assert!(s.stats.timed_out);
-        assert!(s.lower_bound <= exact.cost + 1e-9);
-        assert!(s.cost >= exact.cost - 1e-9);
-        assert_eq!(s.optimal, s.lower_bound >= s.cost);
-    }
-
-    #[test]
-    fn memory_budget_refuses_with_a_suggestion() {
-        let p = random_problem(3, 12, 30);
-        let need = memory_estimate(&p);
-        let e = solve(
-            &p,
-            &DpOptions {
-                memory_budget: need - 1,
-                ..DpOptions::default()
-            },
-        )
-        .unwrap_err();
-        let msg = e.to_string();
-        assert!(
-            msg.contains("memory budget") && msg.contains("heuristic"),
-            "{msg}"
-        );
-        assert!(solve(
-            &p,
-            &DpOptions {
-                memory_budget: need,
-                ..DpOptions::default()
-            }
-        )
-        .is_ok());
-    }
-
-    #[test]
-    fn memory_estimate_counts_states_exactly() {
-        let p = random_problem(5, 8, 20);
-        let c = Compact::new(&p);
-        let lay = Layout::new(&c);
-        let states = *lay.offsets.last().unwrap() as u64;
-        // The closed-form count the estimate uses against the layout's enumeration.
-        assert_eq!(state_entries(&c), states);
-        let s = solve(&p, &DpOptions::default()).unwrap();
-        assert_eq!(s.stats.states, states);
-        assert!(memory_estimate(&p) >= states * 8);
-    }
 }

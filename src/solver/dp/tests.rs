@@ -1,0 +1,302 @@
+//! The DP against brute force (with and without blockers), bounds, limits and memory.
+
+use super::*;
+use crate::solver::testutil::{random_blocked_problem, random_problem};
+use crate::solver::{brute, heuristic, local};
+
+#[test]
+fn matches_brute_force_on_random_small_instances() {
+    for seed in 0..1500u64 {
+        let p = random_problem(seed, 1 + (seed % 6) as usize, 1 + (seed % 7) as usize);
+        let exact = brute::solve(&p, 1e8).unwrap();
+        let dp = solve(&p, &DpOptions::default()).unwrap();
+        assert!(dp.optimal, "seed {seed}");
+        let tol = 1e-9 * exact.cost.max(1.0);
+        assert!(
+            (dp.cost - exact.cost).abs() <= tol,
+            "seed {seed}: dp {} brute {}",
+            dp.cost,
+            exact.cost
+        );
+        assert_eq!(p.evaluate(&dp.sequence).unwrap(), dp.cost, "seed {seed}");
+        assert!(
+            dp.cost <= heuristic::solve(&p).unwrap().cost + tol,
+            "seed {seed}"
+        );
+        assert!(
+            dp.cost <= local::solve(&p).unwrap().cost + tol,
+            "seed {seed}"
+        );
+        assert!(
+            heuristic::solve(&p).unwrap().lower_bound <= exact.cost + tol,
+            "seed {seed}"
+        );
+    }
+}
+
+#[test]
+fn subset_bound_keeps_the_optimum() {
+    for seed in 0..1500u64 {
+        let p = random_problem(seed, 1 + (seed % 6) as usize, 1 + (seed % 7) as usize);
+        let exact = brute::solve(&p, 1e8).unwrap();
+        let opt = DpOptions {
+            subset_bound: true,
+            ..DpOptions::default()
+        };
+        let dp = solve(&p, &opt).unwrap();
+        assert!(dp.optimal && dp.stats.subset_bound);
+        assert!(
+            (dp.cost - exact.cost).abs() <= 1e-9 * exact.cost.max(1.0),
+            "seed {seed}"
+        );
+    }
+}
+
+#[test]
+fn dominance_on_metric_instances_matches_brute_force() {
+    let mut used = 0;
+    for seed in 0..800u64 {
+        let p = metric_closure(random_problem(
+            seed,
+            1 + (seed % 6) as usize,
+            1 + (seed % 7) as usize,
+        ));
+        let exact = brute::solve(&p, 1e8).unwrap();
+        let opt = DpOptions {
+            dominance: Some(true),
+            ..DpOptions::default()
+        };
+        let dp = solve(&p, &opt).unwrap();
+        assert!(
+            dp.stats.triangle_slack.unwrap() < 1e-12,
+            "seed {seed}: closure is metric"
+        );
+        used += dp.stats.dominated;
+        assert!(
+            (dp.cost - exact.cost).abs() <= 1e-9 * exact.cost.max(1.0),
+            "seed {seed}"
+        );
+    }
+    assert!(used > 0, "dominance never triggered");
+    // Dominance with the slack of a non-metric matrix stays exact.
+    for seed in 0..400u64 {
+        let p = random_problem(seed, 1 + (seed % 6) as usize, 1 + (seed % 7) as usize);
+        let exact = brute::solve(&p, 1e8).unwrap();
+        let opt = DpOptions {
+            dominance: Some(true),
+            ..DpOptions::default()
+        };
+        let dp = solve(&p, &opt).unwrap();
+        assert!(
+            (dp.cost - exact.cost).abs() <= 1e-9 * exact.cost.max(1.0),
+            "seed {seed}"
+        );
+    }
+    // 0 -> 1 -> 2 costs 2 but 0 -> 2 costs 5: slack 3.
+    let nav = [0.0, 1.0, 5.0, 1.0, 0.0, 1.0, 5.0, 1.0, 0.0];
+    assert_eq!(triangle_slack(&nav, 3), 3.0);
+}
+
+fn metric_closure(mut p: Problem) -> Problem {
+    crate::navigation::min_plus_closure(&mut p.nav, p.num_bases);
+    p
+}
+
+#[test]
+fn larger_instances_agree_with_local_search_bound_and_are_deterministic() {
+    for seed in 0..20u64 {
+        let p = random_problem(1000 + seed, 9, 12);
+        let a = solve(&p, &DpOptions::default()).unwrap();
+        let b = solve(&p, &DpOptions::default()).unwrap();
+        assert_eq!(a, b);
+        assert!(a.cost <= local::solve(&p).unwrap().cost);
+        // With the weaker greedy incumbent (no local search) the answer must be the same.
+        let no_prune = solve(
+            &p,
+            &DpOptions {
+                local_rounds: 0,
+                ..DpOptions::default()
+            },
+        )
+        .unwrap();
+        assert!((no_prune.cost - a.cost).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn cutoff_below_optimum_proves_a_bound_only() {
+    let p = random_problem(7, 5, 6);
+    let opt = solve(&p, &DpOptions::default()).unwrap();
+    let s = solve(
+        &p,
+        &DpOptions {
+            cutoff: Some(opt.cost - 1.0),
+            ..DpOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(!s.optimal || s.cost <= opt.cost - 1.0);
+    assert!(s.lower_bound <= opt.cost);
+    let s = solve(
+        &p,
+        &DpOptions {
+            cutoff: Some(opt.cost + 1.0),
+            ..DpOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(s.optimal && (s.cost - opt.cost).abs() < 1e-9);
+}
+
+#[test]
+fn time_limit_returns_incumbent_with_valid_bound() {
+    let p = random_problem(11, 12, 40);
+    let exact = solve(&p, &DpOptions::default()).unwrap();
+    let s = solve(
+        &p,
+        &DpOptions {
+            time_limit: Some(Duration::ZERO),
+            ..DpOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(s.stats.timed_out);
+    assert!(s.lower_bound <= exact.cost + 1e-9);
+    assert!(s.cost >= exact.cost - 1e-9);
+    assert_eq!(s.optimal, s.lower_bound >= s.cost);
+}
+
+#[test]
+fn memory_budget_refuses_with_a_suggestion() {
+    let p = random_problem(3, 12, 30);
+    let need = memory_estimate(&p);
+    let e = solve(
+        &p,
+        &DpOptions {
+            memory_budget: need - 1,
+            ..DpOptions::default()
+        },
+    )
+    .unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("memory budget") && msg.contains("heuristic"),
+        "{msg}"
+    );
+    assert!(solve(
+        &p,
+        &DpOptions {
+            memory_budget: need,
+            ..DpOptions::default()
+        }
+    )
+    .is_ok());
+}
+
+#[test]
+fn memory_estimate_counts_states_exactly() {
+    let p = random_problem(5, 8, 20);
+    let c = Compact::new(&p);
+    let lay = Layout::new(&c);
+    let states = *lay.offsets.last().unwrap() as u64;
+    // The closed-form count the estimate uses against the layout's enumeration.
+    assert_eq!(state_entries(&c), states);
+    let s = solve(&p, &DpOptions::default()).unwrap();
+    assert_eq!(s.stats.states, states);
+    assert!(memory_estimate(&p) >= states * 8);
+}
+
+/// The three DP configurations the blocker tests run.
+fn dp_variants() -> [DpOptions; 3] {
+    [
+        DpOptions::default(),
+        DpOptions {
+            subset_bound: true,
+            ..DpOptions::default()
+        },
+        DpOptions {
+            dominance: Some(true),
+            ..DpOptions::default()
+        },
+    ]
+}
+
+fn without_blockers(p: &Problem) -> Problem {
+    let mut q = p.clone();
+    for a in &mut q.actions {
+        a.blockers.clear();
+    }
+    q
+}
+
+#[test]
+fn blocked_instances_match_brute_force_and_unclearable_ones_are_refused() {
+    let (mut refused, mut constrained) = (0, 0);
+    for seed in 0..3000u64 {
+        let p = random_blocked_problem(seed, 1 + (seed % 6) as usize, 1 + (seed % 7) as usize);
+        let exact = brute::solve(&p, 1e8);
+        match exact {
+            Err(SolveError::Unclearable(left)) => {
+                refused += 1;
+                // The brute force found these by search; the closure must agree.
+                assert_eq!(p.unclearable(), left, "seed {seed}");
+                for opt in dp_variants() {
+                    let e = solve(&p, &opt).unwrap_err();
+                    assert_eq!(e, SolveError::Unclearable(left.clone()), "seed {seed}");
+                }
+                let e = heuristic::solve(&p).unwrap_err();
+                assert_eq!(e, SolveError::Unclearable(left.clone()), "seed {seed}");
+                let e = local::solve(&p).unwrap_err();
+                assert!(e.to_string().contains("cannot be cleared"), "seed {seed}");
+            }
+            Err(e) => panic!("seed {seed}: {e}"),
+            Ok(exact) => {
+                assert!(p.unclearable().is_empty(), "seed {seed}");
+                let tol = 1e-9 * exact.cost.max(1.0);
+                let free = brute::solve(&without_blockers(&p), 1e8).unwrap();
+                if exact.cost > free.cost + tol {
+                    constrained += 1;
+                }
+                for opt in dp_variants() {
+                    let dp = solve(&p, &opt).unwrap();
+                    assert!(dp.optimal, "seed {seed}");
+                    assert!(
+                        (dp.cost - exact.cost).abs() <= tol,
+                        "seed {seed}: dp {} brute {} ({opt:?})",
+                        dp.cost,
+                        exact.cost
+                    );
+                    assert_eq!(p.evaluate(&dp.sequence).unwrap(), dp.cost, "seed {seed}");
+                }
+                for s in [heuristic::solve(&p).unwrap(), local::solve(&p).unwrap()] {
+                    assert_eq!(p.evaluate(&s.sequence), Ok(s.cost), "seed {seed}");
+                    assert!(s.cost >= exact.cost - tol, "seed {seed}");
+                    assert!(s.lower_bound <= exact.cost + tol, "seed {seed}");
+                }
+            }
+        }
+    }
+    // The instances exercise both cases: blockers that change the optimum, and cycles.
+    assert!(refused > 50, "only {refused} unclearable instances");
+    assert!(
+        constrained > 100,
+        "only {constrained} instances where blockers cost time"
+    );
+}
+
+#[test]
+fn memory_estimate_counts_states_exactly_with_several_options_per_base() {
+    let mut multi = 0;
+    for seed in 0..200u64 {
+        let p = random_blocked_problem(seed, 8, 5);
+        let c = Compact::new(&p);
+        multi += c
+            .options
+            .iter()
+            .filter(|o| o.windows(2).any(|w| w[0].0 == w[1].0))
+            .count();
+        let lay = Layout::new(&c);
+        assert_eq!(state_entries(&c), *lay.offsets.last().unwrap() as u64);
+    }
+    assert!(multi > 0, "no object ever had two options at one base");
+}
