@@ -57,11 +57,16 @@ class SolverProblem:
         action_object: npt.NDArray[np.int64],
         action_base: npt.NDArray[np.int64],
         action_cost: npt.NDArray[np.float64],
-    ) -> None: ...
+        blockers_indptr: npt.NDArray[np.int64] | None = None,
+        blockers_indices: npt.NDArray[np.int64] | None = None,
+    ) -> None:
+        """Action i's blockers are ``blockers_indices[blockers_indptr[i]:blockers_indptr[i+1]]``."""
     @property
     def num_objects(self) -> int: ...
     @property
     def num_bases(self) -> int: ...
+    def clearable(self) -> list[int]:
+        """Objects some plan can grasp (the clearable closure of the blockers), ascending."""
     def evaluate(self, sequence: list[int]) -> float:
         """Cost of a sequence of action indices; ValueError unless it is a plan."""
 
@@ -76,7 +81,8 @@ def solve_dp(
     dominance: bool | None = None,
     subset_bound: bool = False,
 ) -> dict[str, Any]:
-    """Exact DP over (grasped set, base); ValueError when over the memory budget."""
+    """Exact DP over (grasped set, base); ValueError when over the memory budget or when
+    some object cannot be cleared (its blockers can never all be grasped)."""
 
 def solve_heuristic(problem: SolverProblem) -> dict[str, Any]:
     """The paper's greedy baseline."""

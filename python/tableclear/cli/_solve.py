@@ -87,6 +87,8 @@ def render_plan(plan: Plan, out: Console, title: str = "plan") -> None:
     )
     if "tour" in plan.stats:
         out.print("tour: " + " ".join(str(v) for v in plan.stats["tour"]), highlight=False)
+    for x in plan.left:
+        out.print(f"left on the table: object {x['object']}: {x['reason']}", highlight=False)
 
 
 @app.command("solve")

@@ -14,14 +14,18 @@ matrix of :class:`~tableclear.costs.problem.CostModel`):
   point of the edge closest to the base's centre, so each stop owns the base poses within
   ``±q/2`` of it along the edge.
 * At a stop, the robot looks at its base poses from which at least one object not yet
-  grasped can be grasped. If there are none it drives on; otherwise it takes the one facing
-  the table most squarely (heading closest to the direction from the base's centre to the
-  edge), ties broken by the distance to the stop point and then by the base index, and grasps
-  from there every object not yet grasped that it reaches, each with its cheapest grasp.
-* Laps are repeated until every reachable object is grasped. Each lap grasps at least one
-  object (every base pose belongs to some stop), so this ends; in practice one lap is enough
-  unless a stop's chosen pose leaves an object that only another pose of the same stop
-  reaches.
+  grasped can be grasped by an action whose blockers are all gone. If there are none it
+  drives on; otherwise it takes the one facing the table most squarely (heading closest to
+  the direction from the base's centre to the edge), ties broken by the distance to the stop
+  point and then by the base index, and grasps from there every object not yet grasped that
+  it reaches with such an action, each with its cheapest one, in ascending object index,
+  again while those grasps unblock more.
+* Laps are repeated until every clearable object is grasped (objects whose blockers can
+  never all be cleared are left, as by ``solve()``, and listed in ``plan.left``). While a
+  clearable object remains, one of them has an allowed action at some base pose, and every
+  base pose belongs to some stop, so each lap grasps at least one object and this ends; in
+  practice one lap is enough unless a stop's chosen pose leaves an object that only another
+  pose of the same stop reaches, or blockers are cleared behind the robot.
 * Stops that grasp nothing cost nothing: the plan's cost is that of its grasp sequence, with
   the navigation matrix's time between consecutive grasping base poses (the cost every
   method is scored by). The robot's real drive past empty stops would be at least as long.
@@ -37,6 +41,7 @@ import numpy as np
 
 from tableclear.errors import UserInputError
 from tableclear.geometry import FloatArray, wrap_angle
+from tableclear.planning.blockers import left_reasons
 from tableclear.planning.plan import Plan, Step
 from tableclear.planning.problem import Problem
 from tableclear.scene.schema import Table
@@ -139,7 +144,8 @@ def naive_plan(
     Returns
     -------
     Plan
-        Method ``"naive"``, grasping every object once; not optimal, lower bound 0.
+        Method ``"naive"``, grasping every clearable object once (the rest in
+        ``left``); not optimal, lower bound 0.
 
     Raises
     ------
@@ -164,15 +170,25 @@ def naive_plan(
     facing = np.arctan2(foot[:, 1] - bases[:, 1], foot[:, 0] - bases[:, 0])
     misalign = np.round(np.abs(wrap_angle(bases[:, 2] - facing)), 9)
 
-    # Cheapest action per (base, object): other grasps there are dominated.
-    best: dict[int, dict[int, int]] = {}
+    # Actions per (base, object), cheapest first (ties: lowest index); the first whose
+    # blockers are gone is the one taken.
+    at_base: dict[int, dict[int, list[int]]] = {}
     for i, a in enumerate(problem.actions):
-        here = best.setdefault(a.base, {})
-        j = here.get(a.object)
-        if j is None or a.cost < problem.actions[j].cost:
-            here[a.object] = i
+        at_base.setdefault(a.base, {}).setdefault(a.object, []).append(i)
+    for here in at_base.values():
+        for acts in here.values():
+            acts.sort(key=lambda i: (problem.actions[i].cost, i))
 
-    left = set(range(problem.num_objects))
+    grasped: set[int] = set()
+
+    def allowed(b: int, o: int) -> int | None:
+        for i in at_base.get(b, {}).get(o, []):
+            if all(m in grasped for m in problem.actions[i].blockers):
+                return i
+        return None
+
+    clearable = problem.clearable()
+    left = set(clearable)
     steps: list[Step] = []
     at: int | None = None
     stops_visited = 0
@@ -187,7 +203,7 @@ def naive_plan(
             mine = [
                 b
                 for b in np.flatnonzero(stop_of == k).tolist()
-                if any(o in left for o in best.get(b, {}))
+                if any(o in left and allowed(b, o) is not None for o in at_base.get(b, {}))
             ]
             if not mine:
                 continue
@@ -200,14 +216,21 @@ def naive_plan(
                     b,
                 ),
             )
-            for o in sorted(o for o in best[b] if o in left):
-                ai = best[b][o]
-                nav = float(problem.start_nav[b] if at is None else problem.nav[at, b])
-                steps.append(Step(o, b, nav, problem.actions[ai].cost, ai))
-                at = b
-                left.discard(o)
+            grew = True
+            while grew:
+                grew = False
+                for o in sorted(o for o in at_base[b] if o in left):
+                    ai = allowed(b, o)
+                    if ai is None:
+                        continue
+                    nav = float(problem.start_nav[b] if at is None else problem.nav[at, b])
+                    steps.append(Step(o, b, nav, problem.actions[ai].cost, ai))
+                    at = b
+                    left.discard(o)
+                    grasped.add(o)
+                    grew = True
             grasped_this_lap = True
-        if left and not grasped_this_lap:  # pragma: no cover - every base belongs to a stop
+        if left and not grasped_this_lap:  # pragma: no cover - see the module docstring
             raise AssertionError("naive baseline made no progress in a lap")
     cost = sum(s.nav + s.grasp for s in steps)
     end = None
@@ -223,4 +246,5 @@ def naive_plan(
         end_nav=end,
         solve_time_s=time.perf_counter() - t0,
         stats={"q": q, "stops_per_lap": n_stops, "stops_visited": stops_visited, "laps": laps},
+        left=left_reasons(problem, clearable) if len(clearable) < problem.num_objects else [],
     )

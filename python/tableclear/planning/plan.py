@@ -69,6 +69,10 @@ class Plan:
         Wall time of the solver.
     stats
         Solver counters (states, pruned, memory, ...).
+    left
+        Objects the plan leaves on the table because no plan can clear them (their
+        blockers can never all be grasped first): ``{"object": n, "reason": "..."}``,
+        ascending object. Empty for almost every problem.
     """
 
     method: str
@@ -79,6 +83,7 @@ class Plan:
     end_nav: float | None = None
     solve_time_s: float = 0.0
     stats: dict[str, Any] = field(default_factory=dict)
+    left: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def gap(self) -> float:
@@ -86,8 +91,8 @@ class Plan:
         return 0.0 if self.cost <= 0 else max(0.0, (self.cost - self.lower_bound) / self.cost)
 
     def to_json(self) -> dict[str, Any]:
-        """The plan as ``tableclear-plan/1`` JSON."""
-        return {
+        """The plan as ``tableclear-plan/1`` JSON (``left`` only when non-empty)."""
+        out: dict[str, Any] = {
             "format": PLAN_FORMAT,
             "method": self.method,
             "cost": self.cost,
@@ -98,6 +103,9 @@ class Plan:
             "solve_time_s": self.solve_time_s,
             "stats": self.stats,
         }
+        if self.left:
+            out["left"] = [dict(x) for x in self.left]
+        return out
 
     @classmethod
     def from_json(cls, data: object, source: str = "plan") -> Plan:
@@ -130,6 +138,23 @@ class Plan:
         end = data.get("end_nav")
         if end is not None and not is_number(end):
             msgs.append(f"{source}: end_nav must be a number or null")
+        left_raw = data.get("left", [])
+        left: list[dict[str, Any]] = []
+        if not isinstance(left_raw, list):
+            msgs.append(f"{source}: left must be a list of {{object, reason}} entries")
+            left_raw = []
+        for i, x in enumerate(left_raw):
+            if (
+                not isinstance(x, Mapping)
+                or not is_index(x.get("object"))
+                or not isinstance(x.get("reason"), str)
+            ):
+                msgs.append(
+                    f"{source}: left[{i}] = {x!r} must be an object with an integer object "
+                    "and a reason string"
+                )
+                continue
+            left.append(dict(x))
         if msgs:
             raise UserInputError(*msgs)
         return cls(
@@ -141,6 +166,7 @@ class Plan:
             end_nav=None if end is None else float(end),
             solve_time_s=float(data["solve_time_s"]),
             stats=dict(data.get("stats") or {}),
+            left=left,
         )
 
     @classmethod

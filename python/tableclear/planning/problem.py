@@ -3,7 +3,8 @@
 Objects ``0..N-1`` are grasped once each through one of their actions ``(object, base,
 cost)``; the robot starts at a pose with ``start_nav[k]`` seconds to base ``k``, moves
 between bases with ``nav[i][j]`` (``nav[i][i] = 0``, possibly asymmetric) and, when
-``end_nav`` is given, finishes at a final pose. Extra fields on actions and at the top
+``end_nav`` is given, finishes at a final pose. An action may list ``blockers``: objects
+that must all be grasped before it can be taken. Extra fields on actions and at the top
 level (geometry written by the cost pipeline) are kept verbatim.
 """
 
@@ -30,6 +31,7 @@ from tableclear.planning._io import (
 PROBLEM_FORMAT = "tableclear-problem/1"
 _CORE_FIELDS = ("format", "num_objects", "num_bases", "start_nav", "nav", "actions", "end_nav")
 _ACTION_FIELDS = ("object", "base", "cost")
+_OPTIONAL_ACTION_FIELDS = ("blockers",)
 # Enough to show what is wrong without flooding the terminal.
 _MAX_MESSAGES = 20
 
@@ -46,6 +48,9 @@ class Action:
         Base pose index, ``0 <= base < num_bases``.
     cost
         Grasp time in seconds (finite, non-negative).
+    blockers
+        Objects that must all have been grasped before this action can be taken (the arm
+        would otherwise sweep through them); never ``object`` itself, each listed once.
     extra
         Any other fields of the action (grasp id, arm configuration, ...), kept as is.
     """
@@ -54,10 +59,14 @@ class Action:
     base: int
     cost: float
     extra: Mapping[str, Any] = field(default_factory=dict)
+    blockers: tuple[int, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
-        """The action as a JSON object."""
-        return {"object": self.object, "base": self.base, "cost": self.cost, **self.extra}
+        """The action as a JSON object (``blockers`` only when there are some)."""
+        out: dict[str, Any] = {"object": self.object, "base": self.base, "cost": self.cost}
+        if self.blockers:
+            out["blockers"] = list(self.blockers)
+        return {**out, **self.extra}
 
 
 class _Errors:
@@ -252,10 +261,47 @@ class Problem:
                 "grasp time"
             )
             ok = False
-        if not ok:
+        blockers = Problem._blockers(i, a.get("blockers", ()), obj, n, err)
+        if not ok or blockers is None:
             return None
-        extra = {key: v for key, v in a.items() if key not in _ACTION_FIELDS}
-        return Action(int(obj), int(base), float(cost), extra)
+        extra = {
+            key: v
+            for key, v in a.items()
+            if key not in _ACTION_FIELDS and key not in _OPTIONAL_ACTION_FIELDS
+        }
+        return Action(int(obj), int(base), float(cost), extra, blockers)
+
+    @staticmethod
+    def _blockers(
+        i: int, value: object, obj: object, n: int, err: _Errors
+    ) -> tuple[int, ...] | None:
+        value = _as_list(value)
+        if isinstance(value, tuple):
+            value = list(value)
+        if not isinstance(value, list):
+            err.add(
+                f"actions[{i}].blockers = {value!r} (object {obj!r}) must be a list of object "
+                f"indices 0..{n - 1}"
+            )
+            return None
+        ok, seen = True, set()
+        for j, m in enumerate(value):
+            where = f"actions[{i}].blockers[{j}] = {m!r} (object {obj!r})"
+            if not is_index(m):
+                err.add(f"{where} is not an integer; blockers are object indices 0..{n - 1}")
+                ok = False
+            elif not 0 <= m < n:
+                err.add(f"{where} is out of range 0..{n - 1} (num_objects = {n})")
+                ok = False
+            elif m == obj:
+                err.add(f"{where}: an object cannot block its own grasp; remove it from the list")
+                ok = False
+            elif m in seen:
+                err.add(f"{where} is listed twice; list each blocking object once")
+                ok = False
+            else:
+                seen.add(m)
+        return tuple(int(m) for m in value) if ok else None
 
     # -- JSON ------------------------------------------------------------------------
     @classmethod
@@ -311,12 +357,39 @@ class Problem:
         """Write the problem atomically (temporary file, then rename)."""
         write_json_atomic(path, self.to_json())
 
+    @property
+    def has_blockers(self) -> bool:
+        """Whether any action has blockers."""
+        return any(a.blockers for a in self.actions)
+
+    def object_name(self, n: int) -> str:
+        """``extra["objects"][n]["id"]`` when the problem has it, else ``object n``."""
+        objs = self.extra.get("objects")
+        if isinstance(objs, Sequence) and 0 <= n < len(objs):
+            o = objs[n]
+            if isinstance(o, Mapping) and isinstance(o.get("id"), str) and o["id"]:
+                return str(o["id"])
+        return f"object {n}"
+
+    def clearable(self) -> list[int]:
+        """Objects some plan can grasp (the clearable closure, computed in Rust), ascending.
+
+        From nothing grasped, any object with an action whose blockers are all grasped is
+        added, until nothing changes: the largest set of objects that can be cleared.
+        """
+        if not self.has_blockers:
+            return list(range(self.num_objects))
+        return list(self.native().clearable())
+
     # -- native side -----------------------------------------------------------------
     def native(self) -> Any:
         """The problem as a ``tableclear._core.SolverProblem`` (built once, cached)."""
         if self._native is None:
             from tableclear import _core
 
+            indptr = np.zeros(len(self.actions) + 1, dtype=np.int64)
+            indptr[1:] = np.cumsum([len(a.blockers) for a in self.actions])
+            indices = np.array([m for a in self.actions for m in a.blockers], dtype=np.int64)
             self._native = _core.SolverProblem(
                 self.num_objects,
                 self.start_nav,
@@ -325,6 +398,8 @@ class Problem:
                 np.array([a.object for a in self.actions], dtype=np.int64),
                 np.array([a.base for a in self.actions], dtype=np.int64),
                 np.array([a.cost for a in self.actions], dtype=np.float64),
+                blockers_indptr=indptr,
+                blockers_indices=indices,
             )
         return self._native
 

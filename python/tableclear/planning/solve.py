@@ -7,6 +7,7 @@ import time
 from typing import Any, Literal
 
 from tableclear.errors import UserInputError
+from tableclear.planning.blockers import clearable_subproblem, left_reasons
 from tableclear.planning.plan import Plan, Step
 from tableclear.planning.problem import Problem
 
@@ -66,7 +67,10 @@ def solve(
     Returns
     -------
     Plan
-        The plan; ``optimal`` is true only when proven.
+        The plan; ``optimal`` is true only when proven. When blockers make some objects
+        impossible to clear (a cycle, or a chain ending in one), the plan clears the
+        largest clearable set (its cost, bound and optimality are over that set) and
+        lists the rest in ``plan.left`` with a reason each.
 
     Raises
     ------
@@ -79,6 +83,38 @@ def solve(
         raise UserInputError(f"time limit {time_limit!r} must be a number of seconds >= 0")
     if memory_budget <= 0:
         raise UserInputError(f"memory budget {memory_budget!r} must be positive")
+    clearable = problem.clearable()
+    if len(clearable) < problem.num_objects:
+        return _solve_clearable(problem, clearable, method, time_limit, memory_budget, cutoff)
+    return _solve_all(problem, method, time_limit, memory_budget, cutoff)
+
+
+def _solve_clearable(
+    problem: Problem,
+    clearable: list[int],
+    method: str,
+    time_limit: float | None,
+    memory_budget: int,
+    cutoff: float | None,
+) -> Plan:
+    """Plan the clearable objects only, in the original indices, and say why others stay."""
+    sub = clearable_subproblem(problem, clearable)
+    plan = _solve_all(sub.problem, method, time_limit, memory_budget, cutoff)
+    plan.sequence = [
+        Step(sub.objects[s.object], s.base, s.nav, s.grasp, sub.actions[s.action])
+        for s in plan.sequence
+    ]
+    plan.left = left_reasons(problem, clearable)
+    return plan
+
+
+def _solve_all(
+    problem: Problem,
+    method: str,
+    time_limit: float | None,
+    memory_budget: int,
+    cutoff: float | None,
+) -> Plan:
     from tableclear import _core
 
     native = problem.native()

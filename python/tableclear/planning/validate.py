@@ -1,8 +1,10 @@
 """An independent plan validator, in plain Python (no numpy, no Rust).
 
 It re-derives everything from the problem: each object grasped exactly once, each step
-an existing action, each navigation time and the total cost recomputed, and the claimed
-lower bound consistent with the cost.
+an existing action taken only after its blockers are gone, each navigation time and the
+total cost recomputed, and the claimed lower bound consistent with the cost. An object may
+be left on the table only when the plan lists it in ``left`` and it truly cannot be
+cleared, by the validator's own closure (not the solver's).
 """
 
 from __future__ import annotations
@@ -16,6 +18,32 @@ from tableclear.planning.problem import Problem
 
 def _close(a: float, b: float, rel: float) -> bool:
     return math.isclose(a, b, rel_tol=rel, abs_tol=rel)
+
+
+def _name(problem: Problem, n: int) -> str:
+    objs = problem.extra.get("objects")
+    if isinstance(objs, list) and 0 <= n < len(objs) and isinstance(objs[n], dict):
+        ident = objs[n].get("id")
+        if isinstance(ident, str) and ident:
+            return f"object {n} ({ident})"
+    return f"object {n}"
+
+
+def clearable_objects(problem: Problem) -> set[int]:
+    """The objects some plan can grasp, by plain fixed-point iteration.
+
+    Start with nothing grasped; add every object having an action whose blockers are all
+    grasped; repeat until nothing changes.
+    """
+    done: set[int] = set()
+    changed = True
+    while changed:
+        changed = False
+        for a in problem.actions:
+            if a.object not in done and all(m in done for m in a.blockers):
+                done.add(a.object)
+                changed = True
+    return done
 
 
 def recompute_cost(problem: Problem, actions: list[int]) -> float:
@@ -80,6 +108,12 @@ def validate_plan(problem: Problem, plan: Plan, rel_tol: float = 1e-9) -> list[s
                 f"step {i}: action {s.action} grasps object {a.object} from base {a.base}, "
                 f"not object {s.object} from base {s.base}"
             )
+        missing = [m for m in a.blockers if m not in seen]
+        if missing and a.object == s.object:
+            errors.append(
+                f"step {i}: action {s.action} grasps {_name(problem, a.object)} before its "
+                f"blocker {_name(problem, missing[0])} is gone"
+            )
         if not _close(a.cost, s.grasp, rel_tol):
             errors.append(f"step {i}: grasp {s.grasp} differs from action cost {a.cost}")
         if not 0 <= s.base < problem.num_bases:
@@ -90,8 +124,23 @@ def validate_plan(problem: Problem, plan: Plan, rel_tol: float = 1e-9) -> list[s
             errors.append(f"step {i}: nav {s.nav} differs from the problem's {expect_nav}")
         total += expect_nav + a.cost
         at = s.base
+    left: dict[int, int] = {}
+    for j, x in enumerate(plan.left):
+        n = x.get("object")
+        if not isinstance(n, int) or not 0 <= n < problem.num_objects:
+            errors.append(f"left[{j}]: object {n!r} does not exist")
+        elif n in seen:
+            errors.append(f"left[{j}]: {_name(problem, n)} is listed as left but grasped")
+        else:
+            left[n] = j
+    can = clearable_objects(problem) if left else set()
+    for n, j in left.items():
+        if n in can:
+            errors.append(
+                f"left[{j}]: {_name(problem, n)} is listed as left but could have been cleared"
+            )
     for n in range(problem.num_objects):
-        if n not in seen:
+        if n not in seen and n not in left:
             errors.append(f"object {n} is never grasped")
     if problem.end_nav is not None and at is not None:
         end = float(problem.end_nav[at])
