@@ -9,7 +9,7 @@ from tableclear.costs.problem import CostModel, compute_costs, to_problem
 from tableclear.errors import UserInputError
 from tableclear.experiments.naive import EdgeFrame, naive_plan
 from tableclear.experiments.paper import scene_seed
-from tableclear.planning import Problem, check_plan, solve
+from tableclear.planning import Action, Problem, check_plan, solve
 from tableclear.reachability.cache import NpzCache
 from tableclear.scene.generate import random_scene
 from tableclear.scene.schema import Table
@@ -85,3 +85,36 @@ def test_bad_q_and_mismatched_bases_are_user_errors() -> None:
         naive_plan(problem, costs.bases, scene.table, scene.robot.start, q=0.0)
     with pytest.raises(UserInputError, match="base poses"):
         naive_plan(problem, costs.bases[:-1], scene.table, scene.robot.start)
+
+
+def _with_blockers(problem: Problem, blockers: dict[int, tuple[int, ...]]) -> Problem:
+    """The problem with every action of object n blocked by ``blockers[n]``."""
+    acts = [
+        Action(a.object, a.base, a.cost, a.extra, blockers.get(a.object, ()))
+        for a in problem.actions
+    ]
+    return Problem(
+        problem.num_objects,
+        problem.num_bases,
+        problem.start_nav,
+        problem.nav,
+        acts,
+        end_nav=problem.end_nav,
+        extra=problem.extra,
+    )
+
+
+def test_naive_respects_blockers_and_leaves_what_cannot_be_cleared() -> None:
+    costs, base_problem = _costs(1)
+    assert base_problem.num_objects >= 4
+    # 1 must go before 0; 2 and 3 block each other (a cycle nobody can clear).
+    problem = _with_blockers(base_problem, {0: (1,), 2: (3,), 3: (2,)})
+    scene = costs.scene
+    naive = naive_plan(problem, costs.bases, scene.table, scene.robot.start)
+    check_plan(problem, naive)
+    order = [s.object for s in naive.sequence]
+    assert order.index(1) < order.index(0)
+    assert [x["object"] for x in naive.left] == [2, 3]
+    assert sorted(order) == [n for n in range(problem.num_objects) if n not in (2, 3)]
+    dp = solve(problem, "dp")
+    assert dp.left == naive.left and dp.cost <= naive.cost + 1e-9

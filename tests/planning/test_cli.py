@@ -88,6 +88,15 @@ def test_tsplib_input() -> None:
             lambda d: d.update(actions=[a for a in d["actions"] if a["object"] != 3]),
             "object 3 has no action",
         ),
+        (lambda d: d["actions"][0].__setitem__("blockers", [-1]), "actions[0].blockers[0] = -1"),
+        (
+            lambda d: d["actions"][0].__setitem__("blockers", [6]),
+            "actions[0].blockers[0] = 6 (object 0) is out of range 0..5 (num_objects = 6)",
+        ),
+        (
+            lambda d: d["actions"][0].__setitem__("blockers", [d["actions"][0]["object"]]),
+            "cannot block its own grasp",
+        ),
     ],
 )
 def test_bad_problem_exits_2(
@@ -137,3 +146,19 @@ def test_missing_and_unknown_files_exit_2(
     bad.write_text("DIMENSION: 2\nEDGE_WEIGHT_TYPE: XRAY1\nEOF\n")
     assert run_main(monkeypatch, "solve", str(bad)) == 2
     assert "XRAY1" in capsys.readouterr().err
+
+
+def test_blocker_cycle_plans_the_rest_and_says_what_is_left(problem_file: Path) -> None:
+    d = json.loads(problem_file.read_text())
+    for a in d["actions"]:
+        if a["object"] in (0, 1):
+            a["blockers"] = [1 - a["object"]]
+    problem_file.write_text(json.dumps(d))
+    res = invoke("solve", str(problem_file))
+    assert res.exit_code == 0, res.output
+    assert "left on the table: object 0: every grasp of" in res.stdout
+    res = invoke("solve", str(problem_file), "--json")
+    plan = Plan.from_json(json.loads(res.stdout))
+    assert [x["object"] for x in plan.left] == [0, 1]
+    assert sorted(s.object for s in plan.sequence) == [2, 3, 4, 5]
+    assert validate_plan(Problem.load(problem_file), plan) == []
