@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from tableclear.planning import Problem, check_plan, recompute_cost, solve
+from tableclear.planning import Action, Problem, check_plan, recompute_cost, solve
 from tableclear.planning.synthetic import table_problem
 from tableclear.planning.tsplib import read_tsplib, start_cluster, to_problem
 
@@ -86,6 +86,40 @@ def ours(inst: Instance, method: str, validate: bool = False) -> float:
             check_plan(p, plan)
         best = min(best, plan.cost)
     return best
+
+
+# -- blockers ------------------------------------------------------------------------------
+def with_blockers(p: Problem, seed: int, rate: float = 0.3) -> Problem:
+    """``p`` with each action blocked, with probability ``rate``, by 1-2 random other objects."""
+    rng = np.random.default_rng(seed)
+    acts = []
+    for a in p.actions:
+        blockers: tuple[int, ...] = ()
+        if rng.random() < rate:
+            others = [m for m in range(p.num_objects) if m != a.object]
+            size = int(rng.integers(1, 3))
+            blockers = tuple(sorted(rng.choice(others, size=size, replace=False).tolist()))
+        acts.append(Action(a.object, a.base, a.cost, a.extra, blockers))
+    return Problem(p.num_objects, p.num_bases, p.start_nav, p.nav, acts, end_nav=p.end_nav)
+
+
+def blockers_case(repeats: int) -> None:
+    """The DP with and without blockers on one instance, in this process."""
+    free = table_problem(2, 12, 300)
+    blocked = with_blockers(free, seed=12)
+    n_blocked = sum(1 for a in blocked.actions if a.blockers)
+    print(
+        f"\n== DP with blockers: table N=12 K=300, {len(free.actions)} actions, {n_blocked} "
+        f"of them blocked by 1-2 objects; {len(blocked.clearable())} of 12 objects clearable"
+    )
+    results = {}
+    for name, p in (("without blockers", free), ("with blockers", blocked)):
+        check_plan(p, solve(p, "dp"))  # warm-up, validated
+        t, c, n = timed(lambda p=p: solve(p, "dp").cost, repeats)
+        results[name] = t
+        print(f"  {'dp ' + name:<20} {1000 * t:10.2f} ms  cost {c:<12.6g} (median of {n})")
+    ratio = results["with blockers"] / results["without blockers"]
+    print(f"  ratio with / without blockers: {ratio:.2f}")
 
 
 # -- straightforward numpy Held-Karp -------------------------------------------------------
@@ -207,6 +241,9 @@ def main() -> None:
     ap.add_argument("--peer-seconds", type=float, default=1.0)
     ap.add_argument("--skip-hk", action="store_true")
     ap.add_argument("--large", action="store_true", help="add N = 18 and N = 20 instances")
+    ap.add_argument(
+        "--blockers-only", action="store_true", help="run only the DP with/without blockers case"
+    )
     args = ap.parse_args()
 
     print(
@@ -215,6 +252,9 @@ def main() -> None:
         f"RAYON_NUM_THREADS={os.environ.get('RAYON_NUM_THREADS', 'all')}"
     )
     print(f"python {platform.python_version()}, numpy {np.__version__}")
+    blockers_case(args.repeats)
+    if args.blockers_only:
+        return
     peers = {
         name: fn
         for name, mod, fn in (
