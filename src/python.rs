@@ -365,7 +365,7 @@ fn solve_err(e: SolveError) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-/// Exact DP (see `src/solver/dp.rs`); returns a dict with the action-index sequence.
+/// Exact DP (see `src/solver/dp/mod.rs`); returns a dict with the action-index sequence.
 #[pyfunction]
 #[pyo3(signature = (problem, time_limit = None, memory_budget = seqr::dp::DEFAULT_MEMORY_BUDGET, cutoff = None, local_rounds = seqr::local::DEFAULT_ROUNDS, dominance = None, subset_bound = false))]
 #[allow(clippy::too_many_arguments)]

@@ -116,4 +116,52 @@ mod tests {
         assert_eq!(p.evaluate(&s.sequence).unwrap(), s.cost);
         assert!(s.lower_bound <= s.cost);
     }
+
+    #[test]
+    fn greedy_takes_only_allowed_grasps_and_repeats_while_they_unlock_more() {
+        // Base 0 next to the start, base 1 far. At base 0: object 0 is blocked by 1,
+        // object 1 by 2, object 2 is free; object 3 only from base 1, blocked by 0.
+        let p = Problem::new(
+            4,
+            2,
+            vec![1.0, 9.0],
+            vec![0.0, 5.0, 5.0, 0.0],
+            None,
+            vec![
+                Action {
+                    blockers: vec![1],
+                    ..Action::new(0, 0, 1.0)
+                },
+                Action {
+                    blockers: vec![2],
+                    ..Action::new(1, 0, 1.0)
+                },
+                Action::new(2, 0, 1.0),
+                Action {
+                    blockers: vec![0],
+                    ..Action::new(3, 1, 1.0)
+                },
+                // Cheaper but blocked by 3, which is never gone before 0 is: not taken.
+                Action {
+                    blockers: vec![3],
+                    ..Action::new(0, 0, 0.5)
+                },
+            ],
+        )
+        .unwrap();
+        let s = solve(&p).unwrap();
+        // Passes at base 0 in ascending order: the first grasps only 2, the second 1 (0
+        // was checked before 1 was gone), the third 0; then base 1 for object 3.
+        assert_eq!(s.sequence, vec![2, 1, 0, 3]);
+        assert_eq!(p.evaluate(&s.sequence).unwrap(), s.cost);
+        // A cycle: 3 needs 0 and 0 needs 3 through every action.
+        let mut q = p.clone();
+        q.actions[0].blockers = vec![3];
+        let e = solve(&q).unwrap_err();
+        assert_eq!(e, crate::solver::SolveError::Unclearable(vec![0, 3]));
+        assert!(
+            e.to_string().contains("object(s) 0, 3 cannot be cleared"),
+            "{e}"
+        );
+    }
 }

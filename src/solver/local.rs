@@ -150,7 +150,7 @@ pub fn solve(p: &Problem) -> Result<Solution, SolveError> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::testutil::{random_problem, Lcg};
+    use super::super::testutil::{random_blocked_problem, random_problem, Lcg};
     use super::*;
 
     /// The cheapest choice of options for a fixed order by trying every combination.
@@ -195,5 +195,38 @@ mod tests {
             );
             assert_eq!(cost, enumerate_options(&c, &order), "seed {seed}");
         }
+    }
+
+    #[test]
+    fn best_options_respects_blockers_and_local_search_stays_feasible() {
+        let mut r = Lcg::new(78);
+        let (mut infeasible, mut feasible) = (0, 0);
+        for seed in 0..1500u64 {
+            let n = 1 + (seed % 5) as usize;
+            let p = random_blocked_problem(seed, n, 2 + (seed % 6) as usize);
+            let c = Compact::new(&p);
+            let mut order: Vec<usize> = (0..n).collect();
+            for i in (1..n).rev() {
+                order.swap(i, r.below(i as u64 + 1) as usize);
+            }
+            let (seq, cost) = best_options(&c, &order);
+            // The enumeration scores a sequence violating a blocker as +inf (cost_of).
+            assert_eq!(cost, enumerate_options(&c, &order), "seed {seed}");
+            if cost.is_finite() {
+                feasible += 1;
+                assert_eq!(c.cost_of(&seq), cost, "seed {seed}");
+                let actions = crate::solver::to_actions(&c, &seq);
+                assert_eq!(p.evaluate(&actions), Ok(cost), "seed {seed}");
+            } else {
+                infeasible += 1;
+            }
+            if let Ok(s) = solve(&p) {
+                assert_eq!(p.evaluate(&s.sequence), Ok(s.cost), "seed {seed}");
+            }
+        }
+        assert!(
+            infeasible > 100 && feasible > 100,
+            "{infeasible} / {feasible}"
+        );
     }
 }
