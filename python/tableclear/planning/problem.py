@@ -377,8 +377,6 @@ class Problem:
         From nothing grasped, any object with an action whose blockers are all grasped is
         added, until nothing changes: the largest set of objects that can be cleared.
         """
-        if not self.has_blockers:
-            return list(range(self.num_objects))
         return list(self.native().clearable())
 
     # -- native side -----------------------------------------------------------------
