@@ -10,26 +10,33 @@
 use super::constraints::Grasped;
 use super::{check_clearable, unproven, Compact, Problem, Solution, SolveError};
 
-/// The cheapest allowed option of object `n` at base `b`, if any (first of equal ones).
-fn cheapest_allowed(c: &Compact, n: usize, b: usize, done: &Grasped) -> Option<usize> {
+/// The cheapest allowed option among options `lo..hi` of object `n` (first of equal ones).
+fn cheapest_allowed(c: &Compact, (n, lo, hi): Here, done: &Grasped) -> Option<usize> {
     let mut best: Option<usize> = None;
-    for (o, &(ob, g, _)) in c.options[n].iter().enumerate() {
-        if ob == b && c.allowed(n, o, done) && best.is_none_or(|x| g < c.options[n][x].1) {
+    for o in lo..hi {
+        let g = c.options[n][o].1;
+        if c.allowed(n, o, done) && best.is_none_or(|x| g < c.options[n][x].1) {
             best = Some(o);
         }
     }
     best
 }
 
+/// An object with options at a base: `(object, first option, end of its options there)`.
+type Here = (usize, usize, usize);
+
 /// The baseline's sequence as `(object, option index)` pairs. It grasps every clearable
 /// object (all of them when [`Compact::unclearable`] is empty) and stops there.
 pub fn baseline_compact(c: &Compact) -> Vec<(usize, usize)> {
-    // at_base[b] = objects with at least one option at compact base b, ascending.
-    let mut at_base: Vec<Vec<usize>> = vec![Vec::new(); c.k];
+    // at_base[b]: the objects with options at compact base b, ascending, with the range
+    // of those options (contiguous: options are sorted by base).
+    let mut at_base: Vec<Vec<Here>> = vec![Vec::new(); c.k];
     for (n, opts) in c.options.iter().enumerate() {
-        for (i, &(b, _, _)) in opts.iter().enumerate() {
-            if i == 0 || opts[i - 1].0 != b {
-                at_base[b].push(n);
+        let mut lo = 0;
+        for hi in 1..=opts.len() {
+            if hi == opts.len() || opts[hi].0 != opts[lo].0 {
+                at_base[opts[lo].0].push((n, lo, hi));
+                lo = hi;
             }
         }
     }
@@ -37,13 +44,11 @@ pub fn baseline_compact(c: &Compact) -> Vec<(usize, usize)> {
     let mut left = vec![true; c.n];
     let mut seq = Vec::with_capacity(c.n);
     let mut at: Option<usize> = None;
-    let usable = |n: usize, b: usize, left: &[bool], done: &Grasped| {
-        left[n] && cheapest_allowed(c, n, b, done).is_some()
-    };
     loop {
         let mut best: Option<(f64, usize)> = None;
         for (b, here) in at_base.iter().enumerate() {
-            if !here.iter().any(|&n| usable(n, b, &left, &done)) {
+            let usable = |h: &Here| left[h.0] && cheapest_allowed(c, *h, &done).is_some();
+            if !here.iter().any(usable) {
                 continue;
             }
             let d = match at {
@@ -61,14 +66,14 @@ pub fn baseline_compact(c: &Compact) -> Vec<(usize, usize)> {
         let mut grew = true;
         while grew {
             grew = false;
-            for &n in &at_base[b] {
-                if !left[n] {
+            for &h in &at_base[b] {
+                if !left[h.0] {
                     continue;
                 }
-                if let Some(o) = cheapest_allowed(c, n, b, &done) {
-                    left[n] = false;
-                    done.insert(n);
-                    seq.push((n, o));
+                if let Some(o) = cheapest_allowed(c, h, &done) {
+                    left[h.0] = false;
+                    done.insert(h.0);
+                    seq.push((h.0, o));
                     grew = true;
                 }
             }

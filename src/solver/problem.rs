@@ -251,46 +251,36 @@ impl Compact {
                 nav[i * k + j] = p.nav(bi, bj);
             }
         }
-        type Opt = ((usize, f64, usize), Blockers);
-        let mut per: Vec<Vec<Opt>> = vec![Vec::new(); p.num_objects];
+        // Per object, its actions by (compact base, action index).
+        let mut by_object: Vec<Vec<(usize, usize)>> = vec![Vec::new(); p.num_objects];
         for (ai, a) in p.actions.iter().enumerate() {
-            let c = index[a.base];
-            let bl = Blockers::new(&a.blockers);
-            let opts = &mut per[a.object];
-            // An earlier option that dominates this one wins (ties: the first is kept).
-            if opts
-                .iter()
-                .any(|(o, ob)| o.0 == c && dominates(o.1, ob, a.cost, &bl))
-            {
-                continue;
-            }
-            // Otherwise the new one replaces those it dominates, at the first one's place.
-            let mut slot = None;
-            let mut i = 0;
-            while i < opts.len() {
-                let (o, ob) = &opts[i];
-                if o.0 == c && dominates(a.cost, &bl, o.1, ob) {
-                    if slot.is_none() {
-                        slot = Some(i);
-                        i += 1;
-                    } else {
-                        opts.remove(i);
-                    }
-                } else {
-                    i += 1;
-                }
-            }
-            let new = ((c, a.cost, ai), bl);
-            match slot {
-                Some(i) => opts[i] = new,
-                None => opts.push(new),
-            }
+            by_object[a.object].push((index[a.base], ai));
         }
         let mut options = Vec::with_capacity(p.num_objects);
         let mut blockers = Vec::with_capacity(p.num_objects);
-        for mut o in per {
-            o.sort_by_key(|x| (x.0 .0, x.0 .2));
-            let (opts, bls): (Vec<_>, Vec<_>) = o.into_iter().unzip();
+        let mut run: Vec<((usize, f64, usize), Blockers)> = Vec::new();
+        for mut acts in by_object {
+            acts.sort_unstable();
+            let (mut opts, mut bls) = (Vec::new(), Vec::new());
+            for same_base in acts.chunk_by(|x, y| x.0 == y.0) {
+                run.clear();
+                for &(c, ai) in same_base {
+                    let a = &p.actions[ai];
+                    let bl = Blockers::new(&a.blockers);
+                    // An earlier option that dominates this one wins (ties: the first).
+                    if run.iter().any(|(o, ob)| dominates(o.1, ob, a.cost, &bl)) {
+                        continue;
+                    }
+                    // Otherwise this one replaces every option it dominates.
+                    run.retain(|(o, ob)| !dominates(a.cost, &bl, o.1, ob));
+                    run.push(((c, a.cost, ai), bl));
+                }
+                run.sort_by_key(|x| x.0 .2);
+                for (o, b) in run.drain(..) {
+                    opts.push(o);
+                    bls.push(b);
+                }
+            }
             options.push(opts);
             blockers.push(bls);
         }
