@@ -1,30 +1,54 @@
-//! The paper's heuristic baseline.
+//! The paper's heuristic baseline, with blockers.
 //!
 //! From the current pose, go to the base with the lowest navigation cost from which at
-//! least one object not yet grasped can be grasped; grasp every remaining object reachable
-//! from there, each with its cheapest grasp at that base; repeat. Ties go to the lowest
-//! base index and objects at one base are grasped in ascending index, so it is
-//! deterministic.
+//! least one object not yet grasped has an *allowed* option (its blockers all gone); grasp
+//! there every remaining object with an allowed option, each with its cheapest allowed
+//! grasp at that base, in ascending object index, and repeat at that base while those
+//! grasps unlock more; then move on. Ties go to the lowest base index, so it is
+//! deterministic. Without blockers this is exactly the paper's greedy.
 
-use super::{unproven, Compact, Problem, Solution};
+use super::constraints::Grasped;
+use super::{check_clearable, unproven, Compact, Problem, Solution, SolveError};
 
-/// The baseline's sequence as `(object, option index)` pairs.
-pub fn baseline_compact(c: &Compact) -> Vec<(usize, usize)> {
-    // at_base[b] = (object, option index) pairs available at compact base b, by object.
-    let mut at_base: Vec<Vec<(usize, usize)>> = vec![Vec::new(); c.k];
-    for (n, opts) in c.options.iter().enumerate() {
-        for (o, &(b, _, _)) in opts.iter().enumerate() {
-            at_base[b].push((n, o));
+/// The cheapest allowed option among options `lo..hi` of object `n` (first of equal ones).
+fn cheapest_allowed(c: &Compact, (n, lo, hi): Here, done: &Grasped) -> Option<usize> {
+    let mut best: Option<usize> = None;
+    for o in lo..hi {
+        let g = c.options[n][o].1;
+        if c.allowed(n, o, done) && best.is_none_or(|x| g < c.options[n][x].1) {
+            best = Some(o);
         }
     }
+    best
+}
+
+/// An object with options at a base: `(object, first option, end of its options there)`.
+type Here = (usize, usize, usize);
+
+/// The baseline's sequence as `(object, option index)` pairs. It grasps every clearable
+/// object (all of them when [`Compact::unclearable`] is empty) and stops there.
+pub fn baseline_compact(c: &Compact) -> Vec<(usize, usize)> {
+    // at_base[b]: the objects with options at compact base b, ascending, with the range
+    // of those options (contiguous: options are sorted by base).
+    let mut at_base: Vec<Vec<Here>> = vec![Vec::new(); c.k];
+    for (n, opts) in c.options.iter().enumerate() {
+        let mut lo = 0;
+        for hi in 1..=opts.len() {
+            if hi == opts.len() || opts[hi].0 != opts[lo].0 {
+                at_base[opts[lo].0].push((n, lo, hi));
+                lo = hi;
+            }
+        }
+    }
+    let mut done = Grasped::new(c.n);
     let mut left = vec![true; c.n];
-    let mut remaining = c.n;
     let mut seq = Vec::with_capacity(c.n);
     let mut at: Option<usize> = None;
-    while remaining > 0 {
+    loop {
         let mut best: Option<(f64, usize)> = None;
         for (b, here) in at_base.iter().enumerate() {
-            if !here.iter().any(|&(n, _)| left[n]) {
+            let usable = |h: &Here| left[h.0] && cheapest_allowed(c, *h, &done).is_some();
+            if !here.iter().any(usable) {
                 continue;
             }
             let d = match at {
@@ -35,23 +59,34 @@ pub fn baseline_compact(c: &Compact) -> Vec<(usize, usize)> {
                 best = Some((d, b));
             }
         }
-        let (_, b) = best.expect("every remaining object has an option");
-        for &(n, o) in &at_base[b] {
-            if left[n] {
-                left[n] = false;
-                remaining -= 1;
-                seq.push((n, o));
+        // Nothing left that can be grasped: done, or only unclearable objects remain.
+        let Some((_, b)) = best else {
+            return seq;
+        };
+        let mut grew = true;
+        while grew {
+            grew = false;
+            for &h in &at_base[b] {
+                if !left[h.0] {
+                    continue;
+                }
+                if let Some(o) = cheapest_allowed(c, h, &done) {
+                    left[h.0] = false;
+                    done.insert(h.0);
+                    seq.push((h.0, o));
+                    grew = true;
+                }
             }
         }
         at = Some(b);
     }
-    seq
 }
 
 /// Run the baseline; the lower bound reported is the static root bound.
-pub fn solve(p: &Problem) -> Solution {
+pub fn solve(p: &Problem) -> Result<Solution, SolveError> {
     let c = Compact::new(p);
-    unproven(&c, &baseline_compact(&c))
+    check_clearable(&c)?;
+    Ok(unproven(&c, &baseline_compact(&c)))
 }
 
 #[cfg(test)]
@@ -72,34 +107,66 @@ mod tests {
             nav,
             None,
             vec![
-                Action {
-                    object: 0,
-                    base: 0,
-                    cost: 1.0,
-                },
-                Action {
-                    object: 1,
-                    base: 1,
-                    cost: 1.0,
-                },
-                Action {
-                    object: 2,
-                    base: 1,
-                    cost: 2.0,
-                },
-                Action {
-                    object: 2,
-                    base: 2,
-                    cost: 3.0,
-                },
+                Action::new(0, 0, 1.0),
+                Action::new(1, 1, 1.0),
+                Action::new(2, 1, 2.0),
+                Action::new(2, 2, 3.0),
             ],
         )
         .unwrap();
-        let s = solve(&p);
+        let s = solve(&p).unwrap();
         // Base 2 first (closest), grabbing object 2; then base 1 (object 1); then base 0.
         assert_eq!(s.sequence, vec![3, 1, 0]);
         assert_eq!(s.cost, 0.5 + 3.0 + 4.0 + 1.0 + 1.0 + 1.0);
         assert_eq!(p.evaluate(&s.sequence).unwrap(), s.cost);
         assert!(s.lower_bound <= s.cost);
+    }
+
+    #[test]
+    fn greedy_takes_only_allowed_grasps_and_repeats_while_they_unlock_more() {
+        // Base 0 next to the start, base 1 far. At base 0: object 0 is blocked by 1,
+        // object 1 by 2, object 2 is free; object 3 only from base 1, blocked by 0.
+        let p = Problem::new(
+            4,
+            2,
+            vec![1.0, 9.0],
+            vec![0.0, 5.0, 5.0, 0.0],
+            None,
+            vec![
+                Action {
+                    blockers: vec![1],
+                    ..Action::new(0, 0, 1.0)
+                },
+                Action {
+                    blockers: vec![2],
+                    ..Action::new(1, 0, 1.0)
+                },
+                Action::new(2, 0, 1.0),
+                Action {
+                    blockers: vec![0],
+                    ..Action::new(3, 1, 1.0)
+                },
+                // Cheaper but blocked by 3, which is never gone before 0 is: not taken.
+                Action {
+                    blockers: vec![3],
+                    ..Action::new(0, 0, 0.5)
+                },
+            ],
+        )
+        .unwrap();
+        let s = solve(&p).unwrap();
+        // Passes at base 0 in ascending order: the first grasps only 2, the second 1 (0
+        // was checked before 1 was gone), the third 0; then base 1 for object 3.
+        assert_eq!(s.sequence, vec![2, 1, 0, 3]);
+        assert_eq!(p.evaluate(&s.sequence).unwrap(), s.cost);
+        // A cycle: 3 needs 0 and 0 needs 3 through every action.
+        let mut q = p.clone();
+        q.actions[0].blockers = vec![3];
+        let e = solve(&q).unwrap_err();
+        assert_eq!(e, crate::solver::SolveError::Unclearable(vec![0, 3]));
+        assert!(
+            e.to_string().contains("object(s) 0, 3 cannot be cleared"),
+            "{e}"
+        );
     }
 }

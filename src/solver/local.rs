@@ -2,28 +2,54 @@
 //! order (a shortest path through the order's layers), then relocate segments of one to
 //! three objects and reverse segments while that lowers the cost; repeat until neither
 //! helps. It gives the DP a tight incumbent and is a usable heuristic beyond DP sizes.
+//!
+//! Blockers: the shortest path only uses, at each position, options whose blockers are
+//! among the objects earlier in the order, and a move that makes the order infeasible
+//! costs +inf ([`Compact::cost_of`]), so it is never accepted: a feasible start stays
+//! feasible.
 
-use super::{heuristic, unproven, Compact, Problem, Solution};
+use super::constraints::Grasped;
+use super::{check_clearable, heuristic, unproven, Compact, Problem, Solution, SolveError};
 
 /// Rounds of improvement the local search runs by default (it usually converges sooner).
 pub const DEFAULT_ROUNDS: usize = 100;
 
-/// The cheapest option per object for a fixed object order, and its cost.
+/// The cheapest allowed option per object for a fixed object order, and its cost (+inf
+/// when some object of the order has no allowed option at its position).
 pub fn best_options(c: &Compact, order: &[usize]) -> (Vec<(usize, usize)>, f64) {
     if order.is_empty() {
         return (Vec::new(), 0.0);
     }
     let mut dist: Vec<Vec<f64>> = Vec::with_capacity(order.len());
     let mut back: Vec<Vec<usize>> = Vec::with_capacity(order.len());
+    let mut done = Grasped::new(c.n);
     let first = &c.options[order[0]];
-    dist.push(first.iter().map(|&(b, g, _)| c.start[b] + g).collect());
+    dist.push(
+        first
+            .iter()
+            .enumerate()
+            .map(|(o, &(b, g, _))| {
+                if c.allowed(order[0], o, &done) {
+                    c.start[b] + g
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect(),
+    );
     back.push(vec![0; first.len()]);
     for w in order.windows(2) {
+        done.insert(w[0]);
         let (prev, cur) = (&c.options[w[0]], &c.options[w[1]]);
         let pd = dist.last().expect("one layer per object");
         let mut d = Vec::with_capacity(cur.len());
         let mut bk = Vec::with_capacity(cur.len());
-        for &(b, g, _) in cur {
+        for (o, &(b, g, _)) in cur.iter().enumerate() {
+            if !c.allowed(w[1], o, &done) {
+                d.push(f64::INFINITY);
+                bk.push(0);
+                continue;
+            }
             let (mut best, mut arg) = (f64::INFINITY, 0);
             for (i, &(pb, _, _)) in prev.iter().enumerate() {
                 let v = pd[i] + c.nav(pb, b);
@@ -113,17 +139,18 @@ pub fn improve(c: &Compact, seq: &[(usize, usize)], max_rounds: usize) -> Vec<(u
 }
 
 /// The baseline followed by local search.
-pub fn solve(p: &Problem) -> Solution {
+pub fn solve(p: &Problem) -> Result<Solution, SolveError> {
     let c = Compact::new(p);
-    unproven(
+    check_clearable(&c)?;
+    Ok(unproven(
         &c,
         &improve(&c, &heuristic::baseline_compact(&c), DEFAULT_ROUNDS),
-    )
+    ))
 }
 
 #[cfg(test)]
 mod tests {
-    use super::super::testutil::{random_problem, Lcg};
+    use super::super::testutil::{random_blocked_problem, random_problem, Lcg};
     use super::*;
 
     /// The cheapest choice of options for a fixed order by trying every combination.
@@ -168,5 +195,38 @@ mod tests {
             );
             assert_eq!(cost, enumerate_options(&c, &order), "seed {seed}");
         }
+    }
+
+    #[test]
+    fn best_options_respects_blockers_and_local_search_stays_feasible() {
+        let mut r = Lcg::new(78);
+        let (mut infeasible, mut feasible) = (0, 0);
+        for seed in 0..1500u64 {
+            let n = 1 + (seed % 5) as usize;
+            let p = random_blocked_problem(seed, n, 2 + (seed % 6) as usize);
+            let c = Compact::new(&p);
+            let mut order: Vec<usize> = (0..n).collect();
+            for i in (1..n).rev() {
+                order.swap(i, r.below(i as u64 + 1) as usize);
+            }
+            let (seq, cost) = best_options(&c, &order);
+            // The enumeration scores a sequence violating a blocker as +inf (cost_of).
+            assert_eq!(cost, enumerate_options(&c, &order), "seed {seed}");
+            if cost.is_finite() {
+                feasible += 1;
+                assert_eq!(c.cost_of(&seq), cost, "seed {seed}");
+                let actions = crate::solver::to_actions(&c, &seq);
+                assert_eq!(p.evaluate(&actions), Ok(cost), "seed {seed}");
+            } else {
+                infeasible += 1;
+            }
+            if let Ok(s) = solve(&p) {
+                assert_eq!(p.evaluate(&s.sequence), Ok(s.cost), "seed {seed}");
+            }
+        }
+        assert!(
+            infeasible > 100 && feasible > 100,
+            "{infeasible} / {feasible}"
+        );
     }
 }
