@@ -18,3 +18,8 @@ pub mod reachability;
 
 #[cfg(feature = "python")]
 mod python_reach;
+
+pub mod collision;
+
+#[cfg(feature = "python")]
+mod python_collision;

@@ -428,5 +428,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DP_MAX_OBJECTS", seqr::dp::MAX_OBJECTS)?;
     crate::python_nav::register(m)?;
     crate::python_reach::register(m)?;
+    crate::python_collision::register(m)?;
     Ok(())
 }

@@ -1,0 +1,754 @@
+//! The motion check (bisection with a displacement bound, see the module comment of
+//! [`crate::collision`]) and its batch drivers over picks and over free segments.
+
+use rayon::prelude::*;
+
+use super::shapes::{apply, box_box, capsule_box, capsule_capsule, capsule_cylinder, invert};
+use super::shapes::{Shape, Vec3};
+use crate::kinematics::{mul, Affine, UrDh};
+use crate::reachability::dh_frames;
+
+/// Most capsules a robot may have (the fixed-size per-configuration buffers).
+pub const MAX_CAPSULES: usize = 32;
+
+/// One capsule: a segment `a`-`b` in DH frame `frame` (0 = arm base .. 6 = flange) and a
+/// radius; `vs_base` says whether it is checked against the mobile base's box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Body {
+    pub frame: usize,
+    pub a: Vec3,
+    pub b: Vec3,
+    pub radius: f64,
+    pub vs_base: bool,
+}
+
+/// A carried object: a box with centre pose `t_flange_box` in the flange frame (frame 6).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Payload {
+    pub t_flange_box: Affine,
+    pub half: Vec3,
+}
+
+/// An obstacle: a primitive with its centre pose `t_world` and a margin by which it is grown.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Obstacle {
+    pub t_world: Affine,
+    pub shape: Shape,
+    pub margin: f64,
+}
+
+/// The robot part, fixed for a batch.
+#[derive(Clone, Debug)]
+pub struct Robot {
+    pub dh: UrDh,
+    /// Capsules with the gripper open.
+    pub open: Vec<Body>,
+    /// Capsule index pairs checked for self-collision.
+    pub self_pairs: Vec<(usize, usize)>,
+    /// Pose of the mobile base's body box (its centre) in the arm base frame.
+    pub t_arm_basebox: Affine,
+    pub base_half: Vec3,
+}
+
+/// The world part: fixed obstacles (a hit excludes the action) and objects (a hit records
+/// the object as a blocker).
+#[derive(Clone, Copy, Debug)]
+pub struct Scene<'a> {
+    pub fixed: &'a [Obstacle],
+    pub objects: &'a [Obstacle],
+}
+
+/// Which bodies move along a leg.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LegMode {
+    /// Open-gripper capsules.
+    Open,
+    /// Closed-gripper capsules.
+    Closed,
+    /// Closed-gripper capsules and the payload.
+    Carrying,
+}
+
+/// Why an action is excluded (the codes of the Python API).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Excluded {
+    Free = 0,
+    Fixed = 1,
+    Base = 2,
+    SelfCollision = 3,
+}
+
+/// One straight joint segment with its mode.
+#[derive(Clone, Copy, Debug)]
+pub struct Leg {
+    pub qa: [f64; 6],
+    pub qb: [f64; 6],
+    pub mode: LegMode,
+}
+
+/// One pick: arm base pose, waypoints, closed capsules, grasped object, payload.
+#[derive(Clone, Debug)]
+pub struct PickInput {
+    pub t_world_arm: Affine,
+    pub home: [f64; 6],
+    pub q_pre: [f64; 6],
+    pub q_grasp: [f64; 6],
+    pub q_lift: [f64; 6],
+    pub q_tray: [f64; 6],
+    pub closed: Vec<Body>,
+    /// Index of the grasped object (skipped), if any.
+    pub skip: Option<usize>,
+    pub payload: Option<Payload>,
+}
+
+/// The result of one action or segment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Verdict {
+    pub excluded: Excluded,
+    /// Per object, whether it is hit (all false when the action is excluded: the check stops
+    /// at the first exclusion, so hits found before it would be incomplete).
+    pub hits: Vec<bool>,
+    /// Configurations whose geometry was computed.
+    pub configs: u64,
+}
+
+/// An obstacle placed in the arm base frame.
+#[derive(Clone, Copy, Debug)]
+struct Placed {
+    t_arm: Affine,
+    t_inv: Affine,
+    shape: Shape,
+    margin: f64,
+}
+
+impl Placed {
+    fn new(t_arm: Affine, shape: Shape, margin: f64) -> Placed {
+        Placed {
+            t_arm,
+            t_inv: invert(&t_arm),
+            shape,
+            margin,
+        }
+    }
+}
+
+/// Targets of a pair: fixed obstacles, then the base, then objects, then capsules (self).
+#[derive(Clone, Copy, Debug)]
+struct Pair {
+    body: u16,
+    target: u16,
+}
+
+/// The geometry of one configuration: capsule segments and the payload pose, arm frame.
+#[derive(Clone, Copy)]
+struct Geo {
+    seg: [[Vec3; 2]; MAX_CAPSULES],
+    payload: Affine,
+}
+
+/// Per-thread buffers, reused between legs.
+#[derive(Default)]
+pub struct Scratch {
+    pairs: Vec<Pair>,
+    geos: Vec<Geo>,
+    stack: Vec<Node>,
+}
+
+#[derive(Clone, Copy)]
+struct Node {
+    qa: [f64; 6],
+    qb: [f64; 6],
+    ga: u32,
+    gb: u32,
+    start: u32,
+    len: u32,
+}
+
+/// One action's (or one segment batch's) view of the world in the arm base frame.
+struct Ctx<'a> {
+    dh: UrDh,
+    links: [f64; 6],
+    fixed: Vec<Placed>,
+    base: Placed,
+    objects: Vec<Placed>,
+    skip: Option<usize>,
+    self_pairs: &'a [(usize, usize)],
+    resolution: f64,
+}
+
+/// `rho_i` of a point of norm `pn` in frame `f` (see the module comment); zero for i > f.
+fn rho(links: &[f64; 6], frame: usize, pn: f64) -> [f64; 6] {
+    let mut out = [0.0; 6];
+    for (i, o) in out.iter_mut().enumerate().take(frame) {
+        *o = links[i..frame].iter().sum::<f64>() + pn;
+    }
+    out
+}
+
+fn norm3(v: Vec3) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+impl<'a> Ctx<'a> {
+    fn new(
+        robot: &'a Robot,
+        scene: &Scene<'_>,
+        t_world_arm: &Affine,
+        skip: Option<usize>,
+        resolution: f64,
+    ) -> Ctx<'a> {
+        let p = robot.dh;
+        let (a, d) = (
+            [0.0, p.a2, p.a3, 0.0, 0.0, 0.0],
+            [p.d1, 0.0, 0.0, p.d4, p.d5, p.d6],
+        );
+        let t_arm_world = invert(t_world_arm);
+        let place = |o: &Obstacle| Placed::new(mul(&t_arm_world, &o.t_world), o.shape, o.margin);
+        Ctx {
+            dh: p,
+            links: std::array::from_fn(|m| f64::hypot(a[m], d[m])),
+            fixed: scene.fixed.iter().map(place).collect(),
+            base: Placed::new(
+                robot.t_arm_basebox,
+                Shape::Box {
+                    half: robot.base_half,
+                },
+                0.0,
+            ),
+            objects: scene.objects.iter().map(place).collect(),
+            skip,
+            self_pairs: &robot.self_pairs,
+            resolution,
+        }
+    }
+
+    fn geo(&self, q: &[f64; 6], bodies: &[Body], payload: Option<&Payload>) -> Geo {
+        let f = dh_frames(q, &self.dh);
+        let mut g = Geo {
+            seg: [[[0.0; 3]; 2]; MAX_CAPSULES],
+            payload: [[0.0; 4]; 3],
+        };
+        for (s, b) in g.seg.iter_mut().zip(bodies) {
+            *s = [apply(&f[b.frame], b.a), apply(&f[b.frame], b.b)];
+        }
+        if let Some(p) = payload {
+            g.payload = mul(&f[6], &p.t_flange_box);
+        }
+        g
+    }
+
+    fn target_count(&self) -> usize {
+        self.fixed.len() + 1 + self.objects.len()
+    }
+
+    /// Whether the pair overlaps at `g` with body inflations `e` (payload at index C).
+    #[inline]
+    fn pair_hits(
+        &self,
+        p: Pair,
+        g: &Geo,
+        e: &[f64],
+        bodies: &[Body],
+        payload: Option<&Payload>,
+    ) -> bool {
+        let (b, t) = (p.body as usize, p.target as usize);
+        let nt = self.target_count();
+        if t >= nt {
+            let c = t - nt;
+            return capsule_capsule(
+                g.seg[b],
+                bodies[b].radius,
+                g.seg[c],
+                bodies[c].radius,
+                e[b] + e[c],
+            );
+        }
+        let o = self.obstacle(t);
+        if b < bodies.len() {
+            let [pa, pb] = g.seg[b];
+            let (pa, pb) = (apply(&o.t_inv, pa), apply(&o.t_inv, pb));
+            let r = bodies[b].radius + o.margin + e[b];
+            match o.shape {
+                Shape::Box { half } => capsule_box(pa, pb, r, half),
+                Shape::Cylinder {
+                    radius,
+                    half_height,
+                } => capsule_cylinder(pa, pb, r, radius, half_height),
+            }
+        } else {
+            // The payload against the obstacle's bounding box grown by margin + inflation.
+            let pl = payload.expect("payload pair without a payload");
+            let grow = o.margin + e[b];
+            let h = o.shape.bounding_half();
+            box_box(
+                &g.payload,
+                pl.half,
+                &o.t_arm,
+                [h[0] + grow, h[1] + grow, h[2] + grow],
+            )
+        }
+    }
+
+    fn obstacle(&self, t: usize) -> &Placed {
+        let nf = self.fixed.len();
+        if t < nf {
+            &self.fixed[t]
+        } else if t == nf {
+            &self.base
+        } else {
+            &self.objects[t - nf - 1]
+        }
+    }
+
+    /// The object index of target `t`, if it is an object.
+    #[inline]
+    fn object_of(&self, t: usize) -> Option<usize> {
+        let nf = self.fixed.len();
+        (t > nf && t < self.target_count()).then(|| t - nf - 1)
+    }
+
+    fn exclusion(&self, t: usize) -> Excluded {
+        let nf = self.fixed.len();
+        if t < nf {
+            Excluded::Fixed
+        } else if t == nf {
+            Excluded::Base
+        } else {
+            Excluded::SelfCollision
+        }
+    }
+
+    /// Checks one leg; object hits go to `hits`, an exclusion is returned as `Err`.
+    fn leg(
+        &self,
+        leg: &Leg,
+        bodies: &[Body],
+        payload: Option<&Payload>,
+        hits: &mut [bool],
+        configs: &mut u64,
+        s: &mut Scratch,
+    ) -> Result<(), Excluded> {
+        let payload = if leg.mode == LegMode::Carrying {
+            payload
+        } else {
+            None
+        };
+        let nc = bodies.len();
+        // rho per body: capsules, then the payload.
+        let mut rhos = [[0.0f64; 6]; MAX_CAPSULES + 1];
+        for (r, b) in rhos.iter_mut().zip(bodies) {
+            *r = rho(&self.links, b.frame, norm3(b.a).max(norm3(b.b)));
+        }
+        if let Some(p) = payload {
+            let mut far = 0.0f64;
+            for k in 0..8 {
+                let c: Vec3 = std::array::from_fn(|j| {
+                    if k >> j & 1 == 1 {
+                        p.half[j]
+                    } else {
+                        -p.half[j]
+                    }
+                });
+                far = far.max(norm3(apply(&p.t_flange_box, c)));
+            }
+            rhos[nc] = rho(&self.links, 6, far);
+        }
+        let nb = nc + usize::from(payload.is_some());
+
+        s.pairs.clear();
+        s.geos.clear();
+        s.stack.clear();
+        let nf = self.fixed.len();
+        let nt = self.target_count();
+        for (c, b) in bodies.iter().enumerate() {
+            for t in 0..nt {
+                if t == nf && !b.vs_base {
+                    continue;
+                }
+                if let Some(j) = self.object_of(t) {
+                    if hits[j] || self.skip == Some(j) {
+                        continue;
+                    }
+                }
+                s.pairs.push(Pair {
+                    body: c as u16,
+                    target: t as u16,
+                });
+            }
+        }
+        if payload.is_some() {
+            for t in 0..nt {
+                if let Some(j) = self.object_of(t) {
+                    if hits[j] || self.skip == Some(j) {
+                        continue;
+                    }
+                }
+                s.pairs.push(Pair {
+                    body: nc as u16,
+                    target: t as u16,
+                });
+            }
+        }
+        for &(i, j) in self.self_pairs {
+            s.pairs.push(Pair {
+                body: i as u16,
+                target: (nt + j) as u16,
+            });
+        }
+        if s.pairs.is_empty() {
+            return Ok(());
+        }
+        s.geos.push(self.geo(&leg.qa, bodies, payload));
+        s.geos.push(self.geo(&leg.qb, bodies, payload));
+        *configs += 2;
+        s.stack.push(Node {
+            qa: leg.qa,
+            qb: leg.qb,
+            ga: 0,
+            gb: 1,
+            start: 0,
+            len: s.pairs.len() as u32,
+        });
+        let zero = [0.0f64; MAX_CAPSULES + 1];
+        while let Some(n) = s.stack.pop() {
+            let dq: [f64; 6] = std::array::from_fn(|i| (n.qb[i] - n.qa[i]).abs());
+            let mut disp = [0.0f64; MAX_CAPSULES + 1];
+            let mut e = [0.0f64; MAX_CAPSULES + 1];
+            for k in 0..nb {
+                disp[k] = (0..6).map(|i| dq[i] * rhos[k][i]).sum();
+                e[k] = 0.5 * disp[k];
+            }
+            let qm: [f64; 6] = std::array::from_fn(|i| 0.5 * (n.qa[i] + n.qb[i]));
+            let gm = self.geo(&qm, bodies, payload);
+            *configs += 1;
+            let kept_start = s.pairs.len();
+            for idx in n.start..n.start + n.len {
+                let p = s.pairs[idx as usize];
+                let t = p.target as usize;
+                let obj = self.object_of(t);
+                if obj.is_some_and(|j| hits[j]) {
+                    continue;
+                }
+                if !self.pair_hits(p, &gm, &e, bodies, payload) {
+                    continue;
+                }
+                let mut d = disp[p.body as usize];
+                if t >= nt {
+                    d = d.max(disp[t - nt]);
+                }
+                if d <= self.resolution {
+                    let (ga, gb) = (&s.geos[n.ga as usize], &s.geos[n.gb as usize]);
+                    if self.pair_hits(p, ga, &zero, bodies, payload)
+                        || self.pair_hits(p, gb, &zero, bodies, payload)
+                    {
+                        match obj {
+                            Some(j) => hits[j] = true,
+                            None => return Err(self.exclusion(t)),
+                        }
+                    }
+                    continue;
+                }
+                s.pairs.push(p);
+            }
+            let kept = (s.pairs.len() - kept_start) as u32;
+            if kept > 0 {
+                let gi = s.geos.len() as u32;
+                s.geos.push(gm);
+                let start = kept_start as u32;
+                s.stack.push(Node {
+                    qa: qm,
+                    qb: n.qb,
+                    ga: gi,
+                    gb: n.gb,
+                    start,
+                    len: kept,
+                });
+                s.stack.push(Node {
+                    qa: n.qa,
+                    qb: qm,
+                    ga: n.ga,
+                    gb: gi,
+                    start,
+                    len: kept,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Checks one pick: home -> pre -> grasp (open), grasp -> lift (closed), lift -> tray
+/// (closed, carrying), tray -> home (open).
+pub fn check_pick(
+    robot: &Robot,
+    scene: &Scene<'_>,
+    pick: &PickInput,
+    resolution: f64,
+    s: &mut Scratch,
+) -> Verdict {
+    let ctx = Ctx::new(robot, scene, &pick.t_world_arm, pick.skip, resolution);
+    let mut hits = vec![false; scene.objects.len()];
+    let mut configs = 0u64;
+    let w = [
+        pick.home,
+        pick.q_pre,
+        pick.q_grasp,
+        pick.q_lift,
+        pick.q_tray,
+        pick.home,
+    ];
+    let modes = [
+        LegMode::Open,
+        LegMode::Open,
+        LegMode::Closed,
+        LegMode::Carrying,
+        LegMode::Open,
+    ];
+    for (k, &mode) in modes.iter().enumerate() {
+        let leg = Leg {
+            qa: w[k],
+            qb: w[k + 1],
+            mode,
+        };
+        let bodies = if mode == LegMode::Open {
+            &robot.open[..]
+        } else {
+            &pick.closed[..]
+        };
+        let r = ctx.leg(
+            &leg,
+            bodies,
+            pick.payload.as_ref(),
+            &mut hits,
+            &mut configs,
+            s,
+        );
+        if let Err(code) = r {
+            hits.iter_mut().for_each(|h| *h = false);
+            return Verdict {
+                excluded: code,
+                hits,
+                configs,
+            };
+        }
+    }
+    Verdict {
+        excluded: Excluded::Free,
+        hits,
+        configs,
+    }
+}
+
+/// Checks every pick in parallel (rayon); results in input order.
+pub fn check_picks(
+    robot: &Robot,
+    scene: &Scene<'_>,
+    picks: &[PickInput],
+    resolution: f64,
+) -> Vec<Verdict> {
+    picks
+        .par_iter()
+        .map_init(Scratch::default, |s, p| {
+            check_pick(robot, scene, p, resolution, s)
+        })
+        .collect()
+}
+
+/// Checks one free segment at arm base pose `t_world_arm` (no object skipped).
+#[allow(clippy::too_many_arguments)]
+pub fn check_segment(
+    robot: &Robot,
+    scene: &Scene<'_>,
+    t_world_arm: &Affine,
+    leg: &Leg,
+    closed: &[Body],
+    payload: Option<&Payload>,
+    resolution: f64,
+    s: &mut Scratch,
+) -> Verdict {
+    let ctx = Ctx::new(robot, scene, t_world_arm, None, resolution);
+    let mut hits = vec![false; scene.objects.len()];
+    let mut configs = 0u64;
+    let bodies = if leg.mode == LegMode::Open {
+        &robot.open[..]
+    } else {
+        closed
+    };
+    match ctx.leg(leg, bodies, payload, &mut hits, &mut configs, s) {
+        Ok(()) => Verdict {
+            excluded: Excluded::Free,
+            hits,
+            configs,
+        },
+        Err(code) => Verdict {
+            excluded: code,
+            hits: vec![false; scene.objects.len()],
+            configs,
+        },
+    }
+}
+
+/// Checks free segments in parallel (rayon); results in input order.
+pub fn check_segments(
+    robot: &Robot,
+    scene: &Scene<'_>,
+    t_world_arm: &Affine,
+    legs: &[Leg],
+    closed: &[Body],
+    payload: Option<&Payload>,
+    resolution: f64,
+) -> Vec<Verdict> {
+    legs.par_iter()
+        .map_init(Scratch::default, |s, leg| {
+            check_segment(
+                robot,
+                scene,
+                t_world_arm,
+                leg,
+                closed,
+                payload,
+                resolution,
+                s,
+            )
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::lcg;
+
+    const ID: Affine = [
+        [1.0, 0.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0],
+    ];
+
+    fn translate(p: Vec3) -> Affine {
+        [
+            [1.0, 0.0, 0.0, p[0]],
+            [0.0, 1.0, 0.0, p[1]],
+            [0.0, 0.0, 1.0, p[2]],
+        ]
+    }
+
+    /// A two-capsule robot: a forearm-like link in frame 3 and a tool in frame 6.
+    fn robot() -> Robot {
+        Robot {
+            dh: UrDh::UR5E,
+            open: vec![
+                Body {
+                    frame: 3,
+                    a: [0.3922, 0.0, 0.0],
+                    b: [0.0, 0.0, 0.0],
+                    radius: 0.05,
+                    vs_base: false,
+                },
+                Body {
+                    frame: 6,
+                    a: [0.0, 0.0, 0.0],
+                    b: [0.0, 0.0, 0.15],
+                    radius: 0.04,
+                    vs_base: true,
+                },
+            ],
+            self_pairs: vec![],
+            t_arm_basebox: translate([0.0, 0.0, -5.0]),
+            base_half: [0.1, 0.1, 0.1],
+        }
+    }
+
+    fn points(q: &[f64; 6], r: &Robot) -> Vec<Vec3> {
+        let f = dh_frames(q, &r.dh);
+        r.open
+            .iter()
+            .flat_map(|b| [apply(&f[b.frame], b.a), apply(&f[b.frame], b.b)])
+            .collect()
+    }
+
+    #[test]
+    fn displacement_bound_holds_on_random_segments() {
+        let r = robot();
+        let p = r.dh;
+        let (a, d) = (
+            [0.0, p.a2, p.a3, 0.0, 0.0, 0.0],
+            [p.d1, 0.0, 0.0, p.d4, p.d5, p.d6],
+        );
+        let links: [f64; 6] = std::array::from_fn(|m| f64::hypot(a[m], d[m]));
+        let mut s = 3u64;
+        for _ in 0..200 {
+            let qa: [f64; 6] = std::array::from_fn(|_| (lcg(&mut s) - 0.5) * 6.0);
+            let qb: [f64; 6] = std::array::from_fn(|i| qa[i] + (lcg(&mut s) - 0.5) * 2.0);
+            let bound: Vec<f64> = r
+                .open
+                .iter()
+                .map(|b| {
+                    let rh = rho(&links, b.frame, norm3(b.a).max(norm3(b.b)));
+                    (0..6).map(|i| (qb[i] - qa[i]).abs() * rh[i]).sum()
+                })
+                .collect();
+            let p0 = points(&qa, &r);
+            for k in 1..=50 {
+                let t = k as f64 / 50.0;
+                let q: [f64; 6] = std::array::from_fn(|i| qa[i] + t * (qb[i] - qa[i]));
+                for (j, pt) in points(&q, &r).iter().enumerate() {
+                    let moved = norm3(super::super::shapes::sub(*pt, p0[j]));
+                    assert!(moved <= bound[j / 2] * t + 1e-12);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn far_obstacle_is_cleared_at_the_root_and_near_one_is_hit() {
+        let r = robot();
+        let far = Obstacle {
+            t_world: translate([5.0, 5.0, 0.0]),
+            shape: Shape::Box { half: [0.1; 3] },
+            margin: 0.01,
+        };
+        let q0 = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0];
+        let q1 = [0.5, -1.2, 1.3, -1.57, -1.57, 0.0];
+        // Place a cylinder exactly at the tool tip halfway along the motion.
+        let qm: [f64; 6] = std::array::from_fn(|i| 0.5 * (q0[i] + q1[i]));
+        let tip = points(&qm, &r)[3];
+        let near = Obstacle {
+            t_world: translate(tip),
+            shape: Shape::Cylinder {
+                radius: 0.02,
+                half_height: 0.02,
+            },
+            margin: 0.0,
+        };
+        let objects = [far, near];
+        let scene = Scene {
+            fixed: &[],
+            objects: &objects,
+        };
+        let leg = Leg {
+            qa: q0,
+            qb: q1,
+            mode: LegMode::Open,
+        };
+        let mut s = Scratch::default();
+        let v = check_segment(&r, &scene, &ID, &leg, &[], None, 0.01, &mut s);
+        assert_eq!(v.excluded, Excluded::Free);
+        assert_eq!(v.hits, vec![false, true]);
+        // Alone, the far obstacle needs the two end points and one midpoint.
+        let alone = Scene {
+            fixed: &[],
+            objects: &objects[..1],
+        };
+        let v = check_segment(&r, &alone, &ID, &leg, &[], None, 0.01, &mut s);
+        assert_eq!((v.hits, v.configs), (vec![false], 3));
+        // A fixed obstacle excludes.
+        let scene = Scene {
+            fixed: &objects[1..],
+            objects: &objects[..1],
+        };
+        let v = check_segment(&r, &scene, &ID, &leg, &[], None, 0.01, &mut s);
+        assert_eq!(v.excluded, Excluded::Fixed);
+    }
+}
