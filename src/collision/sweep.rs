@@ -3,7 +3,9 @@
 
 use rayon::prelude::*;
 
-use super::shapes::{apply, box_box, capsule_box, capsule_capsule, capsule_cylinder, invert};
+use super::shapes::{
+    apply, box_box, capsule_box, capsule_capsule, capsule_cylinder, dot, invert, sub,
+};
 use super::shapes::{Shape, Vec3};
 use crate::kinematics::{mul, Affine, UrDh};
 use crate::reachability::dh_frames;
@@ -168,7 +170,6 @@ struct Node {
 /// One action's (or one segment batch's) view of the world in the arm base frame.
 struct Ctx<'a> {
     dh: UrDh,
-    links: [f64; 6],
     fixed: Vec<Placed>,
     base: Placed,
     objects: Vec<Placed>,
@@ -177,11 +178,47 @@ struct Ctx<'a> {
     resolution: f64,
 }
 
-/// `rho_i` of a point of norm `pn` in frame `f` (see the module comment); zero for i > f.
-fn rho(links: &[f64; 6], frame: usize, pn: f64) -> [f64; 6] {
+/// `(cos, sin)` of the UR DH twists alpha = [pi/2, 0, 0, pi/2, -pi/2, 0].
+const ALPHA_COS_SIN: [(f64, f64); 6] = [
+    (0.0, 1.0),
+    (1.0, 0.0),
+    (1.0, 0.0),
+    (0.0, 1.0),
+    (0.0, -1.0),
+    (1.0, 0.0),
+];
+
+/// Per joint (0-based `k`), a bound of the distance from joint `k`'s axis of every point
+/// whose convex hull is a body fixed in DH frame `frame` (see the module comment): zero for
+/// `k >= frame`; for the joint that drives the frame (`k = frame - 1`) the exact largest
+/// distance of the points from that axis, which is a fixed line in the frame; otherwise
+/// `|a_k| + sum_{m > k, m < frame} hypot(a_m, d_m) + max |p|`.
+fn rho(dh: &UrDh, frame: usize, pts: &[Vec3]) -> [f64; 6] {
+    let a = [0.0, dh.a2, dh.a3, 0.0, 0.0, 0.0];
+    let d = [dh.d1, 0.0, 0.0, dh.d4, dh.d5, dh.d6];
+    let links: [f64; 6] = std::array::from_fn(|m| f64::hypot(a[m], d[m]));
+    let pn = pts.iter().map(|&p| norm3(p)).fold(0.0, f64::max);
     let mut out = [0.0; 6];
-    for (i, o) in out.iter_mut().enumerate().take(frame) {
-        *o = links[i..frame].iter().sum::<f64>() + pn;
+    for k in 0..frame {
+        out[k] = a[k].abs() + links[k + 1..frame].iter().sum::<f64>() + pn;
+    }
+    if frame > 0 {
+        // Joint `frame - 1` turns about z of the frame before the static part
+        // S = Tz(d) Tx(a) Rx(alpha) of the link; in frame coordinates that axis is the line
+        // through S^-1 (0, 0, 0) along S^-1 z.
+        let k = frame - 1;
+        let (ca, sa) = ALPHA_COS_SIN[k];
+        let o = [-a[k], -d[k] * sa, -d[k] * ca];
+        let u = [0.0, sa, ca];
+        let exact = pts
+            .iter()
+            .map(|&p| {
+                let w = sub(p, o);
+                let t = dot(w, u);
+                norm3([w[0] - t * u[0], w[1] - t * u[1], w[2] - t * u[2]])
+            })
+            .fold(0.0, f64::max);
+        out[k] = out[k].min(exact);
     }
     out
 }
@@ -199,15 +236,10 @@ impl<'a> Ctx<'a> {
         resolution: f64,
     ) -> Ctx<'a> {
         let p = robot.dh;
-        let (a, d) = (
-            [0.0, p.a2, p.a3, 0.0, 0.0, 0.0],
-            [p.d1, 0.0, 0.0, p.d4, p.d5, p.d6],
-        );
         let t_arm_world = invert(t_world_arm);
         let place = |o: &Obstacle| Placed::new(mul(&t_arm_world, &o.t_world), o.shape, o.margin);
         Ctx {
             dh: p,
-            links: std::array::from_fn(|m| f64::hypot(a[m], d[m])),
             fixed: scene.fixed.iter().map(place).collect(),
             base: Placed::new(
                 robot.t_arm_basebox,
@@ -242,13 +274,14 @@ impl<'a> Ctx<'a> {
         self.fixed.len() + 1 + self.objects.len()
     }
 
-    /// Whether the pair overlaps at `g` with body inflations `e` (payload at index C).
+    /// Whether the pair overlaps at `g` with the body (for a self pair: the two capsules
+    /// together) grown by `e`.
     #[inline]
     fn pair_hits(
         &self,
         p: Pair,
         g: &Geo,
-        e: &[f64],
+        e: f64,
         bodies: &[Body],
         payload: Option<&Payload>,
     ) -> bool {
@@ -256,19 +289,13 @@ impl<'a> Ctx<'a> {
         let nt = self.target_count();
         if t >= nt {
             let c = t - nt;
-            return capsule_capsule(
-                g.seg[b],
-                bodies[b].radius,
-                g.seg[c],
-                bodies[c].radius,
-                e[b] + e[c],
-            );
+            return capsule_capsule(g.seg[b], bodies[b].radius, g.seg[c], bodies[c].radius, e);
         }
         let o = self.obstacle(t);
         if b < bodies.len() {
             let [pa, pb] = g.seg[b];
             let (pa, pb) = (apply(&o.t_inv, pa), apply(&o.t_inv, pb));
-            let r = bodies[b].radius + o.margin + e[b];
+            let r = bodies[b].radius + o.margin + e;
             match o.shape {
                 Shape::Box { half } => capsule_box(pa, pb, r, half),
                 Shape::Cylinder {
@@ -279,7 +306,7 @@ impl<'a> Ctx<'a> {
         } else {
             // The payload against the obstacle's bounding box grown by margin + inflation.
             let pl = payload.expect("payload pair without a payload");
-            let grow = o.margin + e[b];
+            let grow = o.margin + e;
             let h = o.shape.bounding_half();
             box_box(
                 &g.payload,
@@ -338,11 +365,10 @@ impl<'a> Ctx<'a> {
         // rho per body: capsules, then the payload.
         let mut rhos = [[0.0f64; 6]; MAX_CAPSULES + 1];
         for (r, b) in rhos.iter_mut().zip(bodies) {
-            *r = rho(&self.links, b.frame, norm3(b.a).max(norm3(b.b)));
+            *r = rho(&self.dh, b.frame, &[b.a, b.b]);
         }
         if let Some(p) = payload {
-            let mut far = 0.0f64;
-            for k in 0..8 {
+            let corners: [Vec3; 8] = std::array::from_fn(|k| {
                 let c: Vec3 = std::array::from_fn(|j| {
                     if k >> j & 1 == 1 {
                         p.half[j]
@@ -350,9 +376,9 @@ impl<'a> Ctx<'a> {
                         -p.half[j]
                     }
                 });
-                far = far.max(norm3(apply(&p.t_flange_box, c)));
-            }
-            rhos[nc] = rho(&self.links, 6, far);
+                apply(&p.t_flange_box, c)
+            });
+            rhos[nc] = rho(&self.dh, 6, &corners);
         }
         let nb = nc + usize::from(payload.is_some());
 
@@ -410,15 +436,23 @@ impl<'a> Ctx<'a> {
             start: 0,
             len: s.pairs.len() as u32,
         });
-        let zero = [0.0f64; MAX_CAPSULES + 1];
         while let Some(n) = s.stack.pop() {
             let dq: [f64; 6] = std::array::from_fn(|i| (n.qb[i] - n.qa[i]).abs());
             let mut disp = [0.0f64; MAX_CAPSULES + 1];
-            let mut e = [0.0f64; MAX_CAPSULES + 1];
             for k in 0..nb {
                 disp[k] = (0..6).map(|i| dq[i] * rhos[k][i]).sum();
-                e[k] = 0.5 * disp[k];
             }
+            // Self pairs: only the joints between the two capsules' frames move one relative
+            // to the other, so the pair's bound is the distal capsule's sum over those joints.
+            let rel = |p: Pair| -> f64 {
+                let (i, j) = (p.body as usize, p.target as usize - nt);
+                let (near, far) = if bodies[i].frame <= bodies[j].frame {
+                    (i, j)
+                } else {
+                    (j, i)
+                };
+                (bodies[near].frame..6).map(|k| dq[k] * rhos[far][k]).sum()
+            };
             let qm: [f64; 6] = std::array::from_fn(|i| 0.5 * (n.qa[i] + n.qb[i]));
             let gm = self.geo(&qm, bodies, payload);
             *configs += 1;
@@ -430,17 +464,18 @@ impl<'a> Ctx<'a> {
                 if obj.is_some_and(|j| hits[j]) {
                     continue;
                 }
-                if !self.pair_hits(p, &gm, &e, bodies, payload) {
+                let d = if t >= nt {
+                    rel(p)
+                } else {
+                    disp[p.body as usize]
+                };
+                if !self.pair_hits(p, &gm, 0.5 * d, bodies, payload) {
                     continue;
-                }
-                let mut d = disp[p.body as usize];
-                if t >= nt {
-                    d = d.max(disp[t - nt]);
                 }
                 if d <= self.resolution {
                     let (ga, gb) = (&s.geos[n.ga as usize], &s.geos[n.gb as usize]);
-                    if self.pair_hits(p, ga, &zero, bodies, payload)
-                        || self.pair_hits(p, gb, &zero, bodies, payload)
+                    if self.pair_hits(p, ga, 0.0, bodies, payload)
+                        || self.pair_hits(p, gb, 0.0, bodies, payload)
                     {
                         match obj {
                             Some(j) => hits[j] = true,
@@ -671,12 +706,6 @@ mod tests {
     #[test]
     fn displacement_bound_holds_on_random_segments() {
         let r = robot();
-        let p = r.dh;
-        let (a, d) = (
-            [0.0, p.a2, p.a3, 0.0, 0.0, 0.0],
-            [p.d1, 0.0, 0.0, p.d4, p.d5, p.d6],
-        );
-        let links: [f64; 6] = std::array::from_fn(|m| f64::hypot(a[m], d[m]));
         let mut s = 3u64;
         for _ in 0..200 {
             let qa: [f64; 6] = std::array::from_fn(|_| (lcg(&mut s) - 0.5) * 6.0);
@@ -685,7 +714,7 @@ mod tests {
                 .open
                 .iter()
                 .map(|b| {
-                    let rh = rho(&links, b.frame, norm3(b.a).max(norm3(b.b)));
+                    let rh = rho(&r.dh, b.frame, &[b.a, b.b]);
                     (0..6).map(|i| (qb[i] - qa[i]).abs() * rh[i]).sum()
                 })
                 .collect();

@@ -1,0 +1,430 @@
+"""Whole pick motions of the capsule arm checked against the objects still on the table.
+
+A pick is five straight joint-space legs (see :mod:`tableclear.costs.grasp`): home → pre-grasp
+→ grasp with the gripper open, grasp → lift with it closed, lift → tray closed and carrying the
+object, tray → home open. :class:`PickChecker` checks every leg as a whole motion (not at
+samples) with the Rust core (``_core.CollisionRobot``, ``src/collision/``): bisection with a
+displacement bound, deciding each (body, obstacle) pair exactly once no point of the body moves
+more than ``resolution`` between two checked configurations. The table and the mobile base's
+body exclude an action, and so does a self-collision; an object that is hit is reported as a
+*blocker* of the action (it must be removed first).
+
+Approximations, all conservative except the last (worst cases):
+
+* capsule vs box: the box grown by the radius, over-reporting by up to ``(sqrt(3) - 1) r``
+  at corners; capsule vs cylinder: up to ``(sqrt(2) - 1) r`` at the rims;
+* the carried object is its bounding box (a cylinder's square box over-reports by up to
+  ``(sqrt(2) - 1) R`` across its corners); against a cylinder obstacle the payload is tested
+  against the cylinder's bounding box (same bound); obstacle margins grow boxes (not rounded);
+* between two checked configurations a body may dip into a margin-grown obstacle by at most
+  ``resolution / 2`` (the motion check's only non-conservative step): with margins of at least
+  ``resolution / 2`` the exact shapes are never touched.
+
+Not modelled: the carried object against the arm itself, and the fingers' true closing
+motion (the closed capsules are placed at the grasp width for the whole leg).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+import numpy.typing as npt
+
+from tableclear import _core
+from tableclear.costs.grasp import GraspTimer
+from tableclear.geometry import FloatArray, IntArray, invert
+from tableclear.reachability.collision import CapsuleModel, dh_frames
+from tableclear.robot.model import RobotModel
+from tableclear.scene.library import ObjectClass, ObjectLibrary, default_library
+from tableclear.scene.schema import Scene, Table
+
+BOX, CYLINDER = 0, 1
+"""Object kinds of the Rust core."""
+DEFAULT_MARGIN = 0.01
+"""Default margin around every object, m (add the perception uncertainty to it)."""
+EXCLUDED_REASONS = {0: "free", 1: "fixed obstacle", 2: "mobile base", 3: "self-collision"}
+"""Meaning of the ``excluded`` codes."""
+
+
+def _tz(z: float) -> FloatArray:
+    t = np.eye(4)
+    t[2, 3] = z
+    return t
+
+
+def shape_centre(obj: ObjectClass) -> tuple[int, FloatArray, FloatArray]:
+    """(kind, ``T_object_centre`` (4, 4), size (3,)) of an object class's collision shape.
+
+    The object frame sits at the centre of the bottom face; the centre frame is ``height / 2``
+    above it. ``size`` is the half extents of a box, or (radius, radius, half height) of a
+    cylinder about the frame's z axis.
+    """
+    h = obj.height / 2
+    if obj.shape == "box":
+        return BOX, _tz(h), np.asarray(obj.size, dtype=np.float64) / 2
+    r = obj.size[0] / 2
+    return CYLINDER, _tz(h), np.array([r, r, h])
+
+
+@dataclass(frozen=True)
+class ObjectObstacles:
+    """Objects on the table as primitives posed by their centres, for the Rust core.
+
+    Attributes
+    ----------
+    T_world_centre
+        (M, 4, 4) centre pose of each object's shape in the world.
+    kind
+        (M,) :data:`BOX` or :data:`CYLINDER`.
+    size
+        (M, 3) box half extents, or cylinder (radius, radius, half height), m.
+    margin
+        (M,) margin by which each object is grown, m.
+    """
+
+    T_world_centre: FloatArray
+    kind: npt.NDArray[np.uint8]
+    size: FloatArray
+    margin: FloatArray
+
+    def __len__(self) -> int:
+        return len(self.kind)
+
+    @classmethod
+    def of(
+        cls,
+        objects: Sequence[tuple[FloatArray, ObjectClass]],
+        margin: float | Sequence[float] | FloatArray = DEFAULT_MARGIN,
+    ) -> ObjectObstacles:
+        """From ``(T_world_object, object class)`` pairs (object frames at the bottom face)."""
+        T, kind, size = [], [], []
+        for T_world_object, cls_ in objects:
+            k, T_object_centre, s = shape_centre(cls_)
+            T.append(np.asarray(T_world_object, dtype=np.float64) @ T_object_centre)
+            kind.append(k)
+            size.append(s)
+        n = len(objects)
+        m = np.broadcast_to(np.asarray(margin, dtype=np.float64), (n,)).copy()
+        if (m < 0).any() or not np.isfinite(m).all():
+            raise ValueError("object margins must be finite and non-negative")
+        return cls(
+            T_world_centre=np.asarray(T, dtype=np.float64).reshape(n, 4, 4),
+            kind=np.asarray(kind, dtype=np.uint8),
+            size=np.asarray(size, dtype=np.float64).reshape(n, 3),
+            margin=m,
+        )
+
+    @classmethod
+    def from_scene(
+        cls,
+        scene: Scene,
+        library: ObjectLibrary | None = None,
+        margin: float | Sequence[float] | FloatArray = DEFAULT_MARGIN,
+    ) -> ObjectObstacles:
+        """The scene's objects, in scene order."""
+        lib = library or default_library()
+        return cls.of([(o.T_world_object, lib[o.class_name]) for o in scene.objects], margin)
+
+
+def table_box(table: Table) -> tuple[FloatArray, FloatArray]:
+    """(``T_world_centre``, half extents) of the table as a solid block from 1 m below the
+    floor to its top (the block of :class:`tableclear.reachability.candidates.CandidateEvaluator`)."""
+    lx, ly, h = table.size
+    return table.T_world_table @ _tz((h - 1.0) / 2), np.array([lx / 2, ly / 2, (h + 1.0) / 2])
+
+
+def payload_box(
+    obj: ObjectClass, T_object_tcp: FloatArray, T_flange_tcp: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """(``T_flange_box``, half extents) of the carried object's bounding box in the flange frame.
+
+    A cylinder is carried as its bounding box: conservative by up to ``(sqrt(2) - 1) R``.
+    """
+    _, T_object_centre, s = shape_centre(obj)
+    T_flange_object = T_flange_tcp @ invert(np.asarray(T_object_tcp, dtype=np.float64))
+    return T_flange_object @ T_object_centre, s.copy()
+
+
+def grasp_width(obj: ObjectClass, T_object_tcp: FloatArray, stroke: float) -> float:
+    """The opening (m) the fingers close to on a grasp: twice the larger distance from the TCP
+    to the shape's boundary along the TCP's closing (y) axis, at most ``stroke``.
+
+    For a box or cylinder grasped symmetrically (as in the shipped library) this is the
+    object's thickness across the fingers; for an off-centre grasp (a bowl's rim) the wider
+    side decides, so the closed fingers are never placed inside the solid shape model.
+    """
+    T = np.asarray(T_object_tcp, dtype=np.float64)
+    p, y = T[:3, 3], T[:3, 1]
+    if obj.shape == "box":
+        half = np.asarray(obj.size) / 2
+        # Line p + t y inside the box [-half, half] x ... (z from 0 to height).
+        lo = np.array([-half[0], -half[1], 0.0])
+        hi = np.array([half[0], half[1], obj.height])
+        t0, t1 = -np.inf, np.inf
+        for k in range(3):
+            if abs(y[k]) < 1e-12:
+                continue
+            a, b = (lo[k] - p[k]) / y[k], (hi[k] - p[k]) / y[k]
+            t0, t1 = max(t0, min(a, b)), min(t1, max(a, b))
+    else:
+        r = obj.size[0] / 2
+        # |p_xy + t y_xy| = r.
+        a = y[0] ** 2 + y[1] ** 2
+        b = 2 * (p[0] * y[0] + p[1] * y[1])
+        c = p[0] ** 2 + p[1] ** 2 - r * r
+        disc = b * b - 4 * a * c
+        if a < 1e-12 or disc < 0:
+            return float(stroke)
+        t0, t1 = (-b - np.sqrt(disc)) / (2 * a), (-b + np.sqrt(disc)) / (2 * a)
+    if not np.isfinite(t0) or t1 < t0:
+        return float(stroke)
+    return float(min(stroke, 2 * max(abs(t0), abs(t1))))
+
+
+ACM_PADDING = 0.01
+"""Pairs within this distance (m) of contact at home are not checked for self-collision."""
+
+
+def self_collision_pairs(
+    caps: CapsuleModel, dh: FloatArray, home: FloatArray, padding: float = ACM_PADDING
+) -> IntArray:
+    """(P, 2) capsule index pairs checked for self-collision.
+
+    The usual automatic allowed-collision rule: every pair except capsules in the same or
+    adjacent DH frames (neighbouring links always touch at their joint) and pairs that touch
+    at the home configuration, with ``padding`` (they are in contact by construction). For
+    the shipped UR5e model the padding drops exactly three pairs, each never in collision
+    for any joint angles, as the DH structure shows (``tests/reachability``, which also
+    samples it): pan housing / upper arm (the upper arm's axis runs 0.138 m off the pan axis,
+    radii 0.075 + 0.06: 3 mm clearance always), wrist 1 / wrist 3 (every point pair differs by
+    ``d5`` along ``z4``, orthogonal to both: at least 0.0997 m vs radii 0.09), wrist 2 /
+    gripper body (at least ``d6`` = 0.0996 m vs radii 0.095). Checking them would only cost
+    time: they sit within a few mm of contact along every motion.
+    """
+    f = dh_frames(dh, np.asarray(home, dtype=np.float64)[None])[0]
+    a = np.einsum("cij,cj->ci", f[caps.frame], np.c_[caps.a, np.ones(len(caps.a))])[:, :3]
+    b = np.einsum("cij,cj->ci", f[caps.frame], np.c_[caps.b, np.ones(len(caps.b))])[:, :3]
+    out = []
+    for i, j in combinations(range(len(caps.names)), 2):
+        if abs(int(caps.frame[i]) - int(caps.frame[j])) <= 1:
+            continue
+        if _seg_dist(a[i], b[i], a[j], b[j]) <= caps.radius[i] + caps.radius[j] + padding:
+            continue
+        out.append((i, j))
+    return np.asarray(out, dtype=np.int64).reshape(-1, 2)
+
+
+def _seg_dist(p1: FloatArray, q1: FloatArray, p2: FloatArray, q2: FloatArray) -> float:
+    # Distance of two segments by minimising over a fine grid of the first one's parameter
+    # (the closest point on the second is exact): for the home-contact rule only.
+    s = np.linspace(0.0, 1.0, 201)[:, None]
+    x = p1 + s * (q1 - p1)
+    d = q2 - p2
+    dd = float(d @ d)
+    t = np.clip(((x - p2) @ d) / dd, 0.0, 1.0)[:, None] if dd > 0 else np.zeros((len(s), 1))
+    return float(np.linalg.norm(x - (p2 + t * d), axis=1).min())
+
+
+@dataclass(frozen=True)
+class PickCollisions:
+    """Result of :meth:`PickChecker.check`.
+
+    Attributes
+    ----------
+    excluded
+        (A,) uint8 code: 0 free, 1 fixed obstacle (table), 2 mobile base, 3 self-collision
+        (:data:`EXCLUDED_REASONS`). The check of an action stops at its first exclusion.
+    hits
+        (A, M) whether object m blocks action a (all False for excluded actions).
+    configs_checked
+        Configurations whose geometry was computed, over all actions.
+    """
+
+    excluded: npt.NDArray[np.uint8]
+    hits: npt.NDArray[np.bool_]
+    configs_checked: int
+
+
+class PickChecker:
+    """Checks whole pick motions of one robot against fixed obstacles and objects.
+
+    Parameters
+    ----------
+    robot
+        The robot; its file must have a ``collision`` section.
+    resolution
+        Largest displacement (m) of any point of a body between two configurations at which a
+        (body, obstacle) pair is decided exactly (see the module comment).
+    """
+
+    def __init__(self, robot: RobotModel, resolution: float = 0.01) -> None:
+        caps = CapsuleModel.of(robot)
+        if caps is None:
+            raise ValueError(f"robot {robot.name} has no collision model")
+        self.robot = robot
+        self.caps = caps
+        self.resolution = float(resolution)
+        timer = GraspTimer.of(robot)
+        self.home: FloatArray = timer.home
+        self.tray_q: FloatArray = timer.tray_q
+        self.dh: FloatArray = robot.arm.dh.array()
+        self.T_flange_tcp: FloatArray = robot.T_flange_tcp
+        self.fingers = np.array([n.startswith("finger-") for n in caps.names])
+        self.self_pairs = self_collision_pairs(caps, self.dh, self.home)
+        b = robot.base
+        lo = np.array([-b.length / 2, -b.width / 2, -1.0])
+        hi = np.array([b.length / 2, b.width / 2, caps.base_height])
+        T_base_box = np.eye(4)
+        T_base_box[:3, 3] = (lo + hi) / 2
+        self.T_arm_basebox: FloatArray = invert(robot.T_base_arm) @ T_base_box
+        self.base_half: FloatArray = (hi - lo) / 2
+        f = np.ascontiguousarray
+        self.core = _core.CollisionRobot(
+            f(self.dh),
+            f(caps.packed()),
+            f(caps.base_checked),
+            f(self.self_pairs),
+            f(self.T_arm_basebox),
+            f(self.base_half),
+        )
+
+    def closed_capsules(self, width: float | FloatArray) -> FloatArray:
+        """(A, C, 8) capsule rows with the fingers closed to ``width`` (m, (A,) or scalar).
+
+        Each finger capsule's points are moved along the TCP's y axis so that its centre line
+        is ``width / 2 + radius`` from the TCP's xz plane, on its own side; never wider than
+        open.
+        """
+        w = np.atleast_1d(np.asarray(width, dtype=np.float64))
+        packed = self.caps.packed()
+        out = np.broadcast_to(packed, (len(w), *packed.shape)).copy()
+        T = self.T_flange_tcp
+        o, y = T[:3, 3], T[:3, 1]
+        for c in np.flatnonzero(self.fingers):
+            r = packed[c, 7]
+            for cols in (slice(1, 4), slice(4, 7)):
+                p = packed[c, cols]
+                off = float((p - o) @ y)
+                want = np.minimum(abs(off), w / 2 + r) * np.sign(off)
+                out[:, c, cols] = p + (want - off)[:, None] * y
+        return out
+
+    @staticmethod
+    def _fixed(
+        fixed: Sequence[tuple[FloatArray, FloatArray]], margin: float
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        n = len(fixed)
+        T = np.asarray([t for t, _ in fixed], dtype=np.float64).reshape(n, 4, 4)
+        h = np.asarray([h for _, h in fixed], dtype=np.float64).reshape(n, 3)
+        return T, h, np.full(n, float(margin))
+
+    def check(
+        self,
+        T_world_arm: FloatArray,
+        q_pre: FloatArray,
+        q_grasp: FloatArray,
+        q_lift: FloatArray,
+        tray: IntArray,
+        objects: ObjectObstacles,
+        skip: IntArray,
+        payload_T_flange: FloatArray,
+        payload_half: FloatArray,
+        grasp_width: float | FloatArray,
+        fixed: Sequence[tuple[FloatArray, FloatArray]] = (),
+        fixed_margin: float = 0.0,
+    ) -> PickCollisions:
+        """Checks A picks in one parallel call.
+
+        Parameters
+        ----------
+        T_world_arm
+            (A, 4, 4) pose of the arm's DH base frame in the world (base pose @ ``T_base_arm``).
+        q_pre, q_grasp, q_lift
+            (A, 6) configurations, the representations the arm moves through.
+        tray
+            (A,) tray release branch (index into :attr:`tray_q`).
+        objects
+            The objects on the table.
+        skip
+            (A,) index into ``objects`` of the grasped object (not checked), or -1.
+        payload_T_flange, payload_half
+            (A, 4, 4) and (A, 3): the carried box (:func:`payload_box`); zero half extents
+            mean nothing is carried.
+        grasp_width
+            Finger opening on the object, m, (A,) or one for all (:func:`grasp_width`).
+        fixed
+            ``(T_world_centre, half extents)`` boxes that exclude an action (the table:
+            :func:`table_box`), grown by ``fixed_margin``.
+        """
+        a = len(np.atleast_1d(skip))
+        fT, fh, fm = self._fixed(fixed, fixed_margin)
+        f = np.ascontiguousarray
+        w = np.broadcast_to(np.asarray(grasp_width, dtype=np.float64), (a,))
+        out = self.core.pick_collisions(
+            f(self.home),
+            f(T_world_arm, dtype=np.float64).reshape(a, 4, 4),
+            f(q_pre, dtype=np.float64).reshape(a, 6),
+            f(q_grasp, dtype=np.float64).reshape(a, 6),
+            f(q_lift, dtype=np.float64).reshape(a, 6),
+            f(self.tray_q[np.asarray(tray, dtype=np.int64)]).reshape(a, 6),
+            f(self.closed_capsules(w)),
+            f(skip, dtype=np.int64).reshape(a),
+            f(payload_T_flange, dtype=np.float64).reshape(a, 4, 4),
+            f(payload_half, dtype=np.float64).reshape(a, 3),
+            f(fT),
+            f(fh),
+            f(fm),
+            f(objects.T_world_centre),
+            f(objects.kind),
+            f(objects.size),
+            f(objects.margin),
+            resolution=self.resolution,
+        )
+        return PickCollisions(out["excluded"], out["hits"], int(out["configs_checked"]))
+
+    def check_segments(
+        self,
+        T_world_arm: FloatArray,
+        segments: FloatArray,
+        mode: npt.NDArray[np.uint8] | Sequence[int],
+        objects: ObjectObstacles,
+        grasp_width: float = 0.0,
+        payload: tuple[FloatArray, FloatArray] | None = None,
+        fixed: Sequence[tuple[FloatArray, FloatArray]] = (),
+        fixed_margin: float = 0.0,
+    ) -> PickCollisions:
+        """Checks S straight joint segments at one arm base pose (the execution side).
+
+        ``segments`` (S, 2, 6) are start and end configurations; ``mode`` (S,) is 0 (gripper
+        open), 1 (closed to ``grasp_width``) or 2 (closed and carrying ``payload``, a
+        ``(T_flange_box, half)`` pair). No object is skipped: leave the carried one out of
+        ``objects``. A zero-length segment is a static check of one configuration.
+        """
+        s = np.asarray(segments, dtype=np.float64).reshape(-1, 2, 6)
+        md = np.asarray(mode, dtype=np.uint8).reshape(-1)
+        if payload is None:
+            if (md == 2).any():
+                raise ValueError("mode 2 (carrying) needs a payload")
+            payload = (np.eye(4), np.zeros(3))
+        fT, fh, fm = self._fixed(fixed, fixed_margin)
+        f = np.ascontiguousarray
+        out = self.core.segments_collisions(
+            f(T_world_arm, dtype=np.float64),
+            f(s),
+            f(md),
+            f(self.closed_capsules(grasp_width)[0]),
+            f(payload[0], dtype=np.float64),
+            f(payload[1], dtype=np.float64),
+            f(fT),
+            f(fh),
+            f(fm),
+            f(objects.T_world_centre),
+            f(objects.kind),
+            f(objects.size),
+            f(objects.margin),
+            resolution=self.resolution,
+        )
+        return PickCollisions(out["excluded"], out["hits"], int(out["configs_checked"]))
