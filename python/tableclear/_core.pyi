@@ -120,3 +120,92 @@ def capsules_clear(
     base_hi: npt.NDArray[np.float64],
 ) -> npt.NDArray[np.bool_]:
     """Whether each row of arm configurations (M, S, 6) clears the table and base boxes."""
+
+class CollisionRobot:
+    """The robot part of the whole-motion collision checker (``src/collision/``).
+
+    Built once per robot: ``dh`` (6,) UR DH lengths; ``caps_open`` (C, 8) capsule rows
+    [frame, ax, ay, az, bx, by, bz, radius] (segment in DH frame 0..6, m) with the gripper
+    open; ``caps_vs_base`` (C,) whether each capsule is checked against the mobile base's
+    box; ``self_pairs`` (P, 2) capsule index pairs checked for self-collision;
+    ``T_arm_basebox`` (4, 4) pose of the base box's centre in the arm's DH base frame;
+    ``base_half`` (3,) its half extents. C <= 32.
+
+    Every leg is a straight joint segment checked as a whole motion by bisection with a
+    displacement bound; a (body, obstacle) pair is decided by the exact test at the segment
+    ends once no point of the body moves more than ``resolution`` (m) between them. Obstacle
+    frames are centre frames: boxes by half extents, cylinders about their frame's z axis.
+    Releases the GIL; parallel over actions (rayon); deterministic.
+    """
+
+    def __init__(
+        self,
+        dh: npt.NDArray[np.float64],
+        caps_open: npt.NDArray[np.float64],
+        caps_vs_base: npt.NDArray[np.bool_],
+        self_pairs: npt.NDArray[np.int64],
+        T_arm_basebox: npt.NDArray[np.float64],
+        base_half: npt.NDArray[np.float64],
+    ) -> None: ...
+    @property
+    def num_capsules(self) -> int: ...
+    def pick_collisions(
+        self,
+        home: npt.NDArray[np.float64],
+        T_world_arm: npt.NDArray[np.float64],
+        q_pre: npt.NDArray[np.float64],
+        q_grasp: npt.NDArray[np.float64],
+        q_lift: npt.NDArray[np.float64],
+        q_tray: npt.NDArray[np.float64],
+        caps_closed: npt.NDArray[np.float64],
+        skip: npt.NDArray[np.int64],
+        payload_T_flange: npt.NDArray[np.float64],
+        payload_half: npt.NDArray[np.float64],
+        fixed_T: npt.NDArray[np.float64],
+        fixed_half: npt.NDArray[np.float64],
+        fixed_margin: npt.NDArray[np.float64],
+        obj_T: npt.NDArray[np.float64],
+        obj_kind: npt.NDArray[np.uint8],
+        obj_size: npt.NDArray[np.float64],
+        obj_margin: npt.NDArray[np.float64],
+        resolution: float = 0.01,
+    ) -> dict[str, Any]:
+        """Checks A picks: home → q_pre → q_grasp (open capsules), q_grasp → q_lift (closed),
+        q_lift → q_tray (closed + payload), q_tray → home (open).
+
+        ``home`` (6,); ``T_world_arm`` (A, 4, 4) arm base poses; ``q_pre``, ``q_grasp``,
+        ``q_lift``, ``q_tray`` (A, 6); ``caps_closed`` (A, C, 8) closed-gripper capsules (same
+        frames as open); ``skip`` (A,) grasped object index or -1; ``payload_T_flange``
+        (A, 4, 4) and ``payload_half`` (A, 3) the carried box in the flange frame (all-zero
+        half extents: nothing carried); ``fixed_T`` (F, 4, 4), ``fixed_half`` (F, 3),
+        ``fixed_margin`` (F,) boxes in the world that exclude an action; ``obj_T`` (M, 4, 4),
+        ``obj_kind`` (M,) 0 box / 1 cylinder, ``obj_size`` (M, 3) half extents or (radius,
+        radius, half height), ``obj_margin`` (M,) the objects.
+
+        Returns ``{"excluded": (A,) uint8 (0 free, 1 fixed obstacle, 2 base, 3 self),
+        "hits": (A, M) bool (all False when excluded), "configs_checked": int}``.
+        ValueError on bad shapes, non-finite values or non-rigid transforms.
+        """
+    def segments_collisions(
+        self,
+        T_world_arm: npt.NDArray[np.float64],
+        segments: npt.NDArray[np.float64],
+        mode: npt.NDArray[np.uint8],
+        caps_closed: npt.NDArray[np.float64],
+        payload_T_flange: npt.NDArray[np.float64],
+        payload_half: npt.NDArray[np.float64],
+        fixed_T: npt.NDArray[np.float64],
+        fixed_half: npt.NDArray[np.float64],
+        fixed_margin: npt.NDArray[np.float64],
+        obj_T: npt.NDArray[np.float64],
+        obj_kind: npt.NDArray[np.uint8],
+        obj_size: npt.NDArray[np.float64],
+        obj_margin: npt.NDArray[np.float64],
+        resolution: float = 0.01,
+    ) -> dict[str, Any]:
+        """Checks S straight segments ``segments`` (S, 2, 6) at one arm base pose
+        ``T_world_arm`` (4, 4), each with ``mode`` (S,) 0 open, 1 closed (``caps_closed``
+        (C, 8)), 2 closed and carrying the box ``payload_T_flange`` (4, 4), ``payload_half``
+        (3,). No object is skipped. Same obstacles and result keys as ``pick_collisions``,
+        with S rows.
+        """

@@ -35,7 +35,8 @@ import numpy.typing as npt
 
 from tableclear import _core
 from tableclear.costs.grasp import GraspTimer
-from tableclear.geometry import FloatArray, IntArray, invert
+from tableclear.geometry import FloatArray, IntArray, invert, planar_matrix
+from tableclear.reachability.cache import NpzCache
 from tableclear.reachability.collision import CapsuleModel, dh_frames
 from tableclear.robot.model import RobotModel
 from tableclear.scene.library import ObjectClass, ObjectLibrary, default_library
@@ -229,6 +230,93 @@ def _seg_dist(p1: FloatArray, q1: FloatArray, p2: FloatArray, q2: FloatArray) ->
 
 
 @dataclass(frozen=True)
+class PickActions:
+    """A batch of picks as the checker's arrays (A actions).
+
+    Attributes
+    ----------
+    T_world_arm
+        (A, 4, 4) pose of the arm's DH base frame in the world.
+    q_pre, q_grasp, q_lift
+        (A, 6) configurations the arm moves through.
+    tray
+        (A,) tray release branch.
+    skip
+        (A,) index of the grasped object among the obstacles, or -1.
+    payload_T_flange, payload_half
+        (A, 4, 4), (A, 3) the carried box in the flange frame (:func:`payload_box`).
+    grasp_width
+        (A,) finger opening on the object, m (:func:`grasp_width`).
+    """
+
+    T_world_arm: FloatArray
+    q_pre: FloatArray
+    q_grasp: FloatArray
+    q_lift: FloatArray
+    tray: IntArray
+    skip: IntArray
+    payload_T_flange: FloatArray
+    payload_half: FloatArray
+    grasp_width: FloatArray
+
+    def __len__(self) -> int:
+        return len(self.skip)
+
+
+def candidate_actions(
+    scene: Scene,
+    lam: float = 0.25,
+    phi_deg: float = 45.0,
+    robot: RobotModel | None = None,
+    library: ObjectLibrary | None = None,
+    cache: NpzCache | None = None,
+) -> PickActions:
+    """Every candidate pick of every object's grasps (the reachability candidates, before the
+    scene filters), with object indices in scene order."""
+    from tableclear.reachability.candidates import GridSpec, grasp_candidates
+    from tableclear.robot import default_robot
+
+    rob = robot or default_robot()
+    lib = library or default_library()
+    grid = GridSpec(lam, np.radians(phi_deg))
+    owners, Ts, grasps = [], [], []
+    for n, obj in enumerate(scene.objects):
+        for g in lib[obj.class_name].grasps:
+            owners.append(n)
+            Ts.append(obj.T_world_object @ g.T_object_tcp)
+            grasps.append((lib[obj.class_name], g.T_object_tcp))
+    cands = grasp_candidates(rob, scene.table, grid, Ts, cache=cache)
+    cols: dict[str, list[npt.NDArray[np.generic]]] = {
+        k: [] for k in ("T", "pre", "grasp", "lift", "tray", "skip", "pT", "ph", "w")
+    }
+    for c, n, (cls_, T_object_tcp) in zip(cands, owners, grasps, strict=True):
+        m = len(c.time)
+        pose = grid.pose(c.index[:, 0], c.index[:, 1], c.index[:, 2])
+        cols["T"].append(planar_matrix(pose[:, 0], pose[:, 1], pose[:, 2]) @ rob.T_base_arm)
+        cols["pre"].append(c.q_pre)
+        cols["grasp"].append(c.q_grasp)
+        cols["lift"].append(c.q_lift)
+        cols["tray"].append(c.tray)
+        cols["skip"].append(np.full(m, n, dtype=np.int64))
+        pT, ph = payload_box(cls_, T_object_tcp, rob.T_flange_tcp)
+        cols["pT"].append(np.broadcast_to(pT, (m, 4, 4)))
+        cols["ph"].append(np.broadcast_to(ph, (m, 3)))
+        cols["w"].append(np.full(m, grasp_width(cls_, T_object_tcp, lib.gripper_stroke)))
+    cat = {k: np.concatenate(v) if v else np.zeros(0) for k, v in cols.items()}
+    return PickActions(
+        T_world_arm=cat["T"].reshape(-1, 4, 4).astype(np.float64),
+        q_pre=cat["pre"].reshape(-1, 6).astype(np.float64),
+        q_grasp=cat["grasp"].reshape(-1, 6).astype(np.float64),
+        q_lift=cat["lift"].reshape(-1, 6).astype(np.float64),
+        tray=cat["tray"].astype(np.int64),
+        skip=cat["skip"].astype(np.int64),
+        payload_T_flange=cat["pT"].reshape(-1, 4, 4).astype(np.float64),
+        payload_half=cat["ph"].reshape(-1, 3).astype(np.float64),
+        grasp_width=cat["w"].astype(np.float64),
+    )
+
+
+@dataclass(frozen=True)
 class PickCollisions:
     """Result of :meth:`PickChecker.check`.
 
@@ -384,6 +472,30 @@ class PickChecker:
             resolution=self.resolution,
         )
         return PickCollisions(out["excluded"], out["hits"], int(out["configs_checked"]))
+
+    def check_actions(
+        self,
+        actions: PickActions,
+        objects: ObjectObstacles,
+        fixed: Sequence[tuple[FloatArray, FloatArray]] = (),
+        fixed_margin: float = 0.0,
+    ) -> PickCollisions:
+        """:meth:`check` of a :class:`PickActions` batch."""
+        a = actions
+        return self.check(
+            a.T_world_arm,
+            a.q_pre,
+            a.q_grasp,
+            a.q_lift,
+            a.tray,
+            objects,
+            a.skip,
+            a.payload_T_flange,
+            a.payload_half,
+            a.grasp_width,
+            fixed,
+            fixed_margin,
+        )
 
     def check_segments(
         self,
