@@ -19,10 +19,19 @@
 //! origin, which is at most the chain length to frame `f`'s origin plus `|p|` in frame `f`:
 //!
 //! ```text
-//! rho_i = sum_{m = i..f} hypot(a_m, d_m) + |p|_f       (link m offsets d_m along z_{m-1} and
-//!                                                        a_m along x_m, orthogonal, so hypot)
-//! D     = sum_i |qb_i - qa_i| rho_i                     (integrating |dp/ds| along the line)
+//! rho_i = sum_{m = i..f} (|a_m| + |d_m|) + |p|_f          (the plain bound)
+//! D     = sum_i |qb_i - qa_i| rho_i                        (integrating |dp/ds| along the line)
 //! ```
+//!
+//! The code uses three tightenings of `rho_i`, each still a bound of the distance from the
+//! axis: link `m`'s offsets `d_m` (along `z_{m-1}`) and `a_m` (along `x_m`) are orthogonal, so
+//! a link adds `hypot(a_m, d_m)`; link `i`'s own `d_i` runs along the axis of joint `i` and
+//! adds nothing (`|a_i|` only); and for the joint driving frame `f` (`i = f`) the axis is a
+//! fixed line in frame `f`, so `rho_f` is the exact largest distance of the body's points from
+//! it (zero for capsules on the flange axis under the last joint). For a self-collision pair
+//! only the joints between the two capsules' frames move one capsule relative to the other
+//! (the distance is frame-invariant, so the pair is checked as if the nearer capsule were
+//! fixed): the pair's bound sums over those joints only, for the distal capsule.
 //!
 //! For a capsule `|p|_f <= max(|a|, |b|)` (every point of the segment; the radius ball moves
 //! with its centre), for the payload it is its farthest corner. At the midpoint `qm` every

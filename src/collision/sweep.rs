@@ -695,6 +695,8 @@ mod tests {
         }
     }
 
+    use crate::collision::shapes::sub;
+
     fn points(q: &[f64; 6], r: &Robot) -> Vec<Vec3> {
         let f = dh_frames(q, &r.dh);
         r.open
@@ -704,30 +706,57 @@ mod tests {
     }
 
     #[test]
-    fn displacement_bound_holds_on_random_segments() {
-        let r = robot();
+    fn displacement_bounds_hold_on_random_bodies_and_segments() {
+        // Random points in every frame (off the axes too), random segments: the world
+        // displacement after a fraction t of the segment never exceeds t D, and a point's
+        // displacement seen from an earlier frame never exceeds t times the self-pair bound.
+        let dh = UrDh::UR5E;
         let mut s = 3u64;
-        for _ in 0..200 {
-            let qa: [f64; 6] = std::array::from_fn(|_| (lcg(&mut s) - 0.5) * 6.0);
-            let qb: [f64; 6] = std::array::from_fn(|i| qa[i] + (lcg(&mut s) - 0.5) * 2.0);
-            let bound: Vec<f64> = r
-                .open
-                .iter()
-                .map(|b| {
-                    let rh = rho(&r.dh, b.frame, &[b.a, b.b]);
-                    (0..6).map(|i| (qb[i] - qa[i]).abs() * rh[i]).sum()
-                })
+        for _ in 0..400 {
+            let mut u = || lcg(&mut s);
+            let frame = (u() * 7.0) as usize % 7;
+            let near = (u() * (frame as f64 + 1.0)) as usize % (frame + 1);
+            let pts: Vec<Vec3> = (0..3)
+                .map(|_| std::array::from_fn(|_| (u() - 0.5) * 0.4))
                 .collect();
-            let p0 = points(&qa, &r);
-            for k in 1..=50 {
-                let t = k as f64 / 50.0;
+            let qa: [f64; 6] = std::array::from_fn(|_| (u() - 0.5) * 6.0);
+            let qb: [f64; 6] = std::array::from_fn(|i| qa[i] + (u() - 0.5) * 3.0);
+            // Bodies are convex hulls of pts: bound them by their vertices.
+            let rh = rho(&dh, frame, &pts);
+            let dq: [f64; 6] = std::array::from_fn(|i| (qb[i] - qa[i]).abs());
+            let d: f64 = (0..6).map(|k| dq[k] * rh[k]).sum();
+            let d_rel: f64 = (near..6).map(|k| dq[k] * rh[k]).sum();
+            let w = [0.2, 0.5, 0.3];
+            let hull: Vec<Vec3> = pts
+                .iter()
+                .copied()
+                .chain([std::array::from_fn(|j| {
+                    w[0] * pts[0][j] + w[1] * pts[1][j] + w[2] * pts[2][j]
+                })])
+                .collect();
+            let f0 = dh_frames(&qa, &dh);
+            let inv0 = invert(&f0[near]);
+            for k in 1..=40 {
+                let t = k as f64 / 40.0;
                 let q: [f64; 6] = std::array::from_fn(|i| qa[i] + t * (qb[i] - qa[i]));
-                for (j, pt) in points(&q, &r).iter().enumerate() {
-                    let moved = norm3(super::super::shapes::sub(*pt, p0[j]));
-                    assert!(moved <= bound[j / 2] * t + 1e-12);
+                let f = dh_frames(&q, &dh);
+                let inv = invert(&f[near]);
+                for &p in &hull {
+                    let (w0, w1) = (apply(&f0[frame], p), apply(&f[frame], p));
+                    assert!(norm3(sub(w1, w0)) <= t * d + 1e-12);
+                    let (r0, r1) = (apply(&inv0, w0), apply(&inv, w1));
+                    assert!(norm3(sub(r1, r0)) <= t * d_rel + 1e-12);
                 }
             }
         }
+    }
+
+    #[test]
+    fn drive_joint_axis_distance_is_exact_on_the_flange_axis() {
+        // Points on the flange z axis do not move when only joint 6 turns.
+        let r = rho(&UrDh::UR5E, 6, &[[0.0, 0.0, -0.1], [0.0, 0.0, 0.09]]);
+        assert!(r[5].abs() < 1e-15);
+        assert!(r[..5].iter().all(|&x| x > 0.0));
     }
 
     #[test]
