@@ -521,6 +521,36 @@ def test_payload_and_grasp_width_of_the_library() -> None:
     assert closed[left, 2] == pytest.approx(0.03 + CAPS.radius[left])
 
 
+def test_segment_modes_use_open_or_closed_fingers_and_the_payload() -> None:
+    q = CHECKER.home
+    f6 = oracle_frames(q)[6]
+    left = CAPS.names.index("finger-left")
+    # A 6 mm cube on the open left finger near its tip (clear of the gripper body's grown
+    # box): hit open, clear closed to 2 cm.
+    mid = CAPS.a[left] + 0.9 * (CAPS.b[left] - CAPS.a[left])
+    cube = np.eye(4)
+    cube[:3, 3] = (f6 @ np.r_[mid, 1.0])[:3]
+    objs = ObjectObstacles(
+        cube[None], np.array([BOX], np.uint8), np.full((1, 3), 0.003), np.zeros(1)
+    )
+    seg = np.stack([q, q])[None]
+    r0 = CHECKER.check_segments(np.eye(4), seg, [0], objs, grasp_width=0.02)
+    r1 = CHECKER.check_segments(np.eye(4), seg, [1], objs, grasp_width=0.02)
+    assert (r0.excluded[0], r0.hits[0, 0]) == (0, True)
+    assert (r1.excluded[0], r1.hits[0, 0]) == (0, False)
+    # A payload 30 cm beyond the flange (past the fingers): its cube-sized obstacle is hit only when carried.
+    pT = np.eye(4)
+    pT[2, 3] = 0.3
+    cube[:3, 3] = (f6 @ pT)[:3, 3]
+    objs = ObjectObstacles(
+        cube[None], np.array([BOX], np.uint8), np.full((1, 3), 0.003), np.zeros(1)
+    )
+    payload = (pT, np.full(3, 0.02))
+    r1 = CHECKER.check_segments(np.eye(4), seg, [1], objs, grasp_width=0.02, payload=payload)
+    r2 = CHECKER.check_segments(np.eye(4), seg, [2], objs, grasp_width=0.02, payload=payload)
+    assert (r1.hits[0, 0], r2.hits[0, 0]) == (False, True)
+
+
 def test_bad_inputs_raise_value_errors() -> None:
     objs = ObjectObstacles.of([])
     q = CHECKER.home
