@@ -311,14 +311,12 @@ impl CollisionRobot {
             &obj_size,
             &obj_margin,
         )?;
-        let h = home.as_array();
-        let home = rows6(
-            h.view()
-                .into_shape_with_order((1, h.len()))
-                .map_err(|_| PyValueError::new_err("home must hold 6 joint angles"))?,
-            1,
-            "home",
-        )?[0];
+        let h = home.as_slice()?;
+        if h.len() != 6 {
+            return err("home must hold 6 joint angles");
+        }
+        finite(h.iter().copied(), "home")?;
+        let home: [f64; 6] = std::array::from_fn(|i| h[i]);
         let sk = skip.as_slice()?;
         let na = sk.len();
         let tw = rigids(T_world_arm.as_array(), na, "T_world_arm")?;

@@ -129,7 +129,7 @@ class CollisionRobot:
     open; ``caps_vs_base`` (C,) whether each capsule is checked against the mobile base's
     box; ``self_pairs`` (P, 2) capsule index pairs checked for self-collision;
     ``T_arm_basebox`` (4, 4) pose of the base box's centre in the arm's DH base frame;
-    ``base_half`` (3,) its half extents. C <= 32.
+    ``base_half`` (3,) its half extents. C <= 16.
 
     Every leg is a straight joint segment checked as a whole motion by bisection with a
     displacement bound; a (body, obstacle) pair is decided by the exact test at the segment

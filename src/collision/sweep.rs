@@ -11,7 +11,7 @@ use crate::kinematics::{mul, Affine, UrDh};
 use crate::reachability::dh_frames;
 
 /// Most capsules a robot may have (the fixed-size per-configuration buffers).
-pub const MAX_CAPSULES: usize = 32;
+pub const MAX_CAPSULES: usize = 16;
 
 /// One capsule: a segment `a`-`b` in DH frame `frame` (0 = arm base .. 6 = flange) and a
 /// radius; `vs_base` says whether it is checked against the mobile base's box.
