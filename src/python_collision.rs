@@ -169,8 +169,9 @@ fn world_from(
     let ot = rigids(obj_t.as_array(), nm, "obj_T")?;
     let om = obj_margin.as_slice()?;
     margins(om, nm, "obj_margin")?;
-    if nm > u16::MAX as usize / 2 {
-        return err("too many objects");
+    // Pair targets are u16: fixed boxes, the base, objects, then capsules.
+    if nf + 1 + nm + MAX_CAPSULES > u16::MAX as usize {
+        return err("too many fixed obstacles and objects (at most 65,000 together)");
     }
     let mut objects = Vec::with_capacity(nm);
     for j in 0..nm {

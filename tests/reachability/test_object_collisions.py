@@ -485,6 +485,67 @@ def test_picks_are_deterministic_and_find_a_planted_blocker(
     assert np.array_equal(r3.hits[same, :-1], r1.hits[same])
 
 
+def test_picks_never_miss_a_blocker_found_by_dense_sampling_of_their_legs(
+    scene_actions: tuple[Scene, PickActions],
+) -> None:
+    """Five legs per pick with their modes (open, closed, carrying) vs fcl at 100 samples
+    per leg: a blocker penetrating the margin-grown object by more than resolution / 2 +
+    DEPTH at a sample is always reported (objects only; the grasped one is skipped)."""
+    scene, a = scene_actions
+    objs = ObjectObstacles.from_scene(scene)
+    r = _check(scene, a, objs)
+    # Four blocked and four unblocked free picks.
+    free = r.excluded == 0
+    blocked = r.hits.any(axis=1)
+    picks = [*np.flatnonzero(free & blocked)[:4], *np.flatnonzero(free & ~blocked)[:4]]
+    tol = CHECKER.resolution / 2 + DEPTH
+    found = 0
+    for k in picks:
+        home, qt = CHECKER.home, CHECKER.tray_q[a.tray[k]]
+        way = [home, a.q_pre[k], a.q_grasp[k], a.q_lift[k], qt, home]
+        closed = CHECKER.closed_capsules(a.grasp_width[k])[0]
+        T_arm_world = np.linalg.inv(a.T_world_arm[k])
+        others = [j for j in range(len(objs)) if j != a.skip[k]]
+        fobjs = {
+            j: fcl_shape(T_arm_world @ objs.T_world_centre[j], objs.kind[j], objs.size[j])
+            for j in others
+        }
+        dense = np.zeros(len(objs), dtype=bool)
+        for leg, mode in enumerate(["open", "open", "closed", "carrying", "open"]):
+            rows = CAPS.packed() if mode == "open" else closed
+            for s in np.linspace(0.0, 1.0, 100):
+                q = way[leg] + s * (way[leg + 1] - way[leg])
+                f = oracle_frames(q)
+                for j in others:
+                    if dense[j]:
+                        continue
+                    m = objs.margin[j]
+                    for c in range(len(rows)):
+                        fr = int(rows[c, 0])
+                        pa = (f[fr] @ np.r_[rows[c, 1:4], 1.0])[:3]
+                        pb = (f[fr] @ np.r_[rows[c, 4:7], 1.0])[:3]
+                        if (
+                            np.linalg.norm(
+                                (pa + pb) / 2
+                                - T_arm_world[:3, :] @ np.r_[objs.T_world_centre[j, :3, 3], 1.0]
+                            )
+                            > 0.6
+                        ):
+                            continue
+                        if collide(fcl_capsule(pa, pb, rows[c, 7] + m - tol), fobjs[j]):
+                            dense[j] = True
+                            break
+                    if mode == "carrying" and not dense[j]:
+                        box = fcl_shape(
+                            f[6] @ a.payload_T_flange[k], BOX, a.payload_half[k] - DEPTH
+                        )
+                        d = fcl.distance(box, fobjs[j], fcl.DistanceRequest(), fcl.DistanceResult())
+                        dense[j] = collide(box, fobjs[j]) or d < m - tol + DEPTH
+        found += int(dense.sum())
+        assert not (dense & ~r.hits[k]).any(), k
+    assert found >= 2, "too few blockers among the sampled picks: nothing was tested"
+
+
 def test_object_centre_frames_sit_half_a_height_above_the_bottom_face() -> None:
     mug = default_library()["025_mug"]
     box = default_library()["003_cracker_box"]
