@@ -122,6 +122,8 @@ struct Placed {
     t_inv: Affine,
     shape: Shape,
     margin: f64,
+    /// Radius of a ball about the centre that holds the shape (its bounding box's corner).
+    bound: f64,
 }
 
 impl Placed {
@@ -131,6 +133,7 @@ impl Placed {
             t_inv: invert(&t_arm),
             shape,
             margin,
+            bound: norm3(shape.bounding_half()),
         }
     }
 }
@@ -294,8 +297,19 @@ impl<'a> Ctx<'a> {
         let o = self.obstacle(t);
         if b < bodies.len() {
             let [pa, pb] = g.seg[b];
-            let (pa, pb) = (apply(&o.t_inv, pa), apply(&o.t_inv, pb));
             let r = bodies[b].radius + o.margin + e;
+            // Broad phase: the ball about the segment's midpoint through its ends, grown by
+            // r, against the obstacle's bounding ball (both contain their shapes).
+            let m = [
+                0.5 * (pa[0] + pb[0]) - o.t_arm[0][3],
+                0.5 * (pa[1] + pb[1]) - o.t_arm[1][3],
+                0.5 * (pa[2] + pb[2]) - o.t_arm[2][3],
+            ];
+            let reach = 0.5 * norm3(sub(pb, pa)) + r + o.bound;
+            if dot(m, m) > reach * reach {
+                return false;
+            }
+            let (pa, pb) = (apply(&o.t_inv, pa), apply(&o.t_inv, pb));
             match o.shape {
                 Shape::Box { half } => capsule_box(pa, pb, r, half),
                 Shape::Cylinder {
