@@ -9,19 +9,28 @@ more than ``resolution`` between two checked configurations. The table and the m
 body exclude an action, and so does a self-collision; an object that is hit is reported as a
 *blocker* of the action (it must be removed first).
 
+Usage::
+
+    checker = PickChecker(robot)                       # once per robot
+    objects = ObjectObstacles.from_scene(scene)        # bottom-face frames -> centre frames
+    result = checker.check_actions(candidate_actions(scene), objects, [table_box(scene.table)])
+    result.excluded, result.hits                       # (A,) codes, (A, M) blockers
+
 Approximations, all conservative except the last (worst cases):
 
-* capsule vs box: the box grown by the radius, over-reporting by up to ``(sqrt(3) - 1) r``
-  at corners; capsule vs cylinder: up to ``(sqrt(2) - 1) r`` at the rims;
+* capsule vs box: the box grown by radius + margin, over-reporting by up to
+  ``(sqrt(3) - 1) (r + margin)`` at corners; capsule vs cylinder: up to
+  ``(sqrt(2) - 1) (r + margin)`` at the rims; exact on faces and the mantle;
 * the carried object is its bounding box (a cylinder's square box over-reports by up to
   ``(sqrt(2) - 1) R`` across its corners); against a cylinder obstacle the payload is tested
-  against the cylinder's bounding box (same bound); obstacle margins grow boxes (not rounded);
+  against the cylinder's bounding box (same bound); margins grow boxes as boxes, not rounded;
 * between two checked configurations a body may dip into a margin-grown obstacle by at most
   ``resolution / 2`` (the motion check's only non-conservative step): with margins of at least
   ``resolution / 2`` the exact shapes are never touched.
 
-Not modelled: the carried object against the arm itself, and the fingers' true closing
-motion (the closed capsules are placed at the grasp width for the whole leg).
+Not modelled: the carried object against the arm itself, the grasped object on the legs
+before the grasp (it is skipped on every leg), and the fingers' true closing motion (the
+closed capsules are placed at the grasp width for the whole leg).
 """
 
 from __future__ import annotations
