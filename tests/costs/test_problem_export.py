@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -26,10 +27,28 @@ def test_problem_fields_and_shapes(tmp_path: Path) -> None:
     assert n == 5 and k == len(p["bases"]) == len(p["start_nav"]) == len(p["nav"])
     assert all(len(r) == k for r in p["nav"])
     assert p["end_nav"] is None
-    pairs = {(a["object"], a["base"]) for a in p["actions"]}
-    assert len(pairs) == len(p["actions"]), "one action per (object, base): others are dominated"
+    # Several grasps may share an (object, base) only when none dominates another: no
+    # faster grasp there has a subset of its blockers.
+    by_pair: dict[tuple[int, int], list[dict[str, Any]]] = {}
+    for a in p["actions"]:
+        by_pair.setdefault((a["object"], a["base"]), []).append(a)
+    for acts in by_pair.values():
+        for x in acts:
+            for y in acts:
+                if x is not y:
+                    bx, by = set(x.get("blockers", [])), set(y.get("blockers", []))
+                    assert not (y["cost"] <= x["cost"] and by <= bx), (x, y)
     assert {a["object"] for a in p["actions"]} == set(range(n))
-    assert all(0 <= a["base"] < k and a["cost"] > 0 and len(a["q"]) == 6 for a in p["actions"])
+    for a in p["actions"]:
+        assert 0 <= a["base"] < k and a["cost"] > 0
+        assert len(a["q"]) == len(a["q_pregrasp"]) == len(a["q_lift"]) == 6
+        assert all(0 <= b < n and b != a["object"] for b in a.get("blockers", []))
+    assert any(a.get("blockers") for a in p["actions"]), "objects stand in each other's way"
+    assert p["collisions"]["objects"] and p["collisions"]["margin"] == 0.01
+    blind = problem_dict(compute_costs(random_scene(0), object_collisions=False))
+    pairs = {(a["object"], a["base"]) for a in blind["actions"]}
+    assert len(pairs) == len(blind["actions"]), "blind: one action per (object, base)"
+    assert not any("blockers" in a for a in blind["actions"]) and not blind["collisions"]["objects"]
     assert len(p["robot"]["mount"]) == 7 and len(p["robot"]["tcp"]) == 7
     assert [o["index"] for o in p["objects"]] == list(range(n))
     assert set(np.unique([a["base"] for a in p["actions"]])) == set(range(k)), "every base used"

@@ -87,4 +87,8 @@ def test_bases_cut_off_from_the_start_are_dropped_not_fatal() -> None:
     for rep in sp.costs.objects:
         assert rep.reachable == (rep.id not in sp.unreachable)
         if not rep.reachable:
-            assert rep.reason.startswith("blocked by obstacles")
+            # The walls leave it no base pose, only poses whose motion collides, or only
+            # grasps blocked by an object that itself cannot be grasped.
+            assert rep.reason.startswith(
+                ("blocked by obstacles", "every motion that reaches", "every grasp hits")
+            )

@@ -25,11 +25,21 @@ import shapely
 from tableclear import _core
 from tableclear._core import __version__
 from tableclear._io import atomic_write
+from tableclear.costs.collisions import (
+    DEFAULT_MARGIN,
+    DEFAULT_RESOLUTION,
+    PickMotions,
+    check_motions,
+    pareto_reduce,
+    settle_unreachable,
+)
 from tableclear.costs.navigation import NavWorld, navigation_costs
+from tableclear.errors import UserInputError
 from tableclear.geometry import FloatArray, IntArray, pose_to_list
 from tableclear.planning.problem import PROBLEM_FORMAT, Action, Problem
 from tableclear.reachability.cache import NpzCache
 from tableclear.reachability.candidates import GraspCandidates, GridSpec, grasp_candidates
+from tableclear.reachability.objects import ObjectObstacles, PickChecker
 from tableclear.robot.model import RobotModel, default_robot
 from tableclear.scene.library import ObjectLibrary, default_library
 from tableclear.scene.schema import Scene
@@ -83,6 +93,12 @@ class CostModel:
         (A,) grasp names.
     action_q
         (A, 6) joint configuration at the grasp (UR joint zeros, rad).
+    action_q_pre, action_q_lift
+        (A, 6) joint configurations at the pre-grasp and the lift pose.
+    action_tray
+        (A,) tray release branch of the pick (:attr:`GraspTimer.tray_q`).
+    action_blockers
+        Per action, the problem objects its motion hits: they must be grasped first.
     action_time
         (A,) pick time, s.
     action_manipulability
@@ -93,6 +109,10 @@ class CostModel:
         (K, K) and (K,) travel times, s.
     nav_closed
         Whether ``nav`` was min-plus closed (so that it obeys the triangle inequality).
+    collisions
+        How the picks were checked against the objects: ``objects`` (whether they were),
+        ``margin`` (m), ``resolution`` (m), ``configs_checked``, ``excluded`` (actions
+        dropped for hitting the table, the base or the arm itself).
     seconds
         Wall time of each stage, s.
     warnings
@@ -115,6 +135,11 @@ class CostModel:
     nav: FloatArray
     start_nav: FloatArray
     nav_closed: bool
+    action_q_pre: FloatArray = field(default_factory=lambda: np.zeros((0, 6)))
+    action_q_lift: FloatArray = field(default_factory=lambda: np.zeros((0, 6)))
+    action_tray: IntArray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    action_blockers: list[tuple[int, ...]] = field(default_factory=list)
+    collisions: dict[str, Any] = field(default_factory=dict)
     seconds: dict[str, float] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
 
@@ -173,9 +198,17 @@ class _Rows:
     src: IntArray  # grasp pose index (into _Reach.cands)
     row: IntArray  # row in that grasp's candidates
     time: FloatArray
+    hits: npt.NDArray[np.bool_]  # (R, M) scene objects the pick's motion hits
 
     def take(self, sel: npt.NDArray[np.intp] | npt.NDArray[np.bool_]) -> _Rows:
-        return _Rows(self.obj[sel], self.uid[sel], self.src[sel], self.row[sel], self.time[sel])
+        return _Rows(
+            self.obj[sel],
+            self.uid[sel],
+            self.src[sel],
+            self.row[sel],
+            self.time[sel],
+            self.hits[sel],
+        )
 
 
 def reachability_stage(
@@ -219,7 +252,7 @@ def filter_stage(
     return _Poses(uniq, poses, inverse, ok, world)
 
 
-def action_stage(reach: _Reach, poses: _Poses) -> _Rows:
+def action_stage(reach: _Reach, poses: _Poses, num_objects: int) -> _Rows:
     """Every candidate action on a surviving base pose, ordered by object, base pose and
     pick time (so the first row of an (object, base pose) run is its fastest grasp)."""
     cands = reach.cands
@@ -232,25 +265,76 @@ def action_stage(reach: _Reach, poses: _Poses) -> _Rows:
         if len(cands)
         else np.zeros(0, dtype=np.int64),
         time=np.concatenate([c.time for c in cands]) if cands else np.zeros(0),
+        hits=np.zeros((int(sizes.sum()), num_objects), dtype=bool),
     )
     rows = rows.take(poses.ok[rows.uid])
     return rows.take(np.lexsort((rows.time, rows.uid, rows.obj)))
 
 
-def reduce_stage(rows: _Rows) -> _Rows:
-    """At each (object, base pose), the fastest grasp: the others are dominated (same
-    navigation, higher pick time)."""
-    key = np.column_stack([rows.obj, rows.uid])
-    first = (
-        np.r_[True, np.any(key[1:] != key[:-1], axis=1)] if len(key) else np.zeros(0, dtype=bool)
+def collision_stage(
+    scene: Scene,
+    robot: RobotModel,
+    library: ObjectLibrary,
+    reach: _Reach,
+    poses: _Poses,
+    rows: _Rows,
+    margin: float,
+    resolution: float,
+) -> tuple[_Rows, dict[str, Any]]:
+    """Every candidate pick's whole motion against the table, the base, the arm itself (which
+    exclude it) and the other objects grown by ``margin`` (its blockers); see
+    :mod:`tableclear.costs.collisions`."""
+    checker = PickChecker(robot, resolution=resolution)
+    motions = PickMotions.of_rows(
+        robot,
+        scene,
+        library,
+        reach.cands,
+        reach.owners,
+        poses.pose[rows.uid],
+        rows.obj,
+        rows.src,
+        rows.row,
     )
-    return rows.take(first)
+    obstacles = ObjectObstacles.from_scene(scene, library, margin)
+    res = check_motions(checker, scene, library, motions, obstacles)
+    rows.hits = res.hits
+    info = {
+        "objects": True,
+        "margin": margin,
+        "resolution": resolution,
+        "configs_checked": res.configs_checked,
+        "excluded": int((res.excluded != 0).sum()),
+    }
+    return rows.take(res.excluded == 0), info
 
 
-def _unreachable_reason(reach: _Reach, n: int, surviving: int) -> str:
+def reduce_stage(rows: _Rows, num_objects: int) -> _Rows:
+    """At each (object, base pose), the grasps that no faster grasp there dominates: one
+    with a subset of its blockers (without blockers, just the fastest grasp); then the
+    actions blocked by an object that has no action left are dropped, until none is."""
+    key = rows.obj * (int(rows.uid.max()) + 1 if len(rows.uid) else 1) + rows.uid
+    rows = rows.take(pareto_reduce(key, rows.time, rows.hits))
+    return rows.take(settle_unreachable(rows.obj, rows.hits, num_objects))
+
+
+def _unreachable_reason(
+    reach: _Reach, n: int, surviving: int, before_collisions: _Rows, scene: Scene
+) -> str:
     """Why scene object ``n`` has no action (empty when it has one)."""
     if surviving:
         return ""
+    mine = before_collisions.obj == n
+    if mine.any():
+        hit = before_collisions.hits[mine]
+        if not hit.any():
+            return "every motion that reaches it hits the table, the mobile base or the arm itself"
+        common = np.flatnonzero(hit.all(axis=0))
+        names = ", ".join(
+            scene.objects[m].id for m in (common if len(common) else hit.any(0).nonzero()[0])
+        )
+        which = "hits" if len(common) else "hits at least one of"
+        return f"every grasp {which} {names}, which cannot be grasped at all"
     mine = [i for i, (o, _) in enumerate(reach.owners) if o == n]
     if sum(reach.cands[i].n_reach for i in mine) == 0:
         return (
@@ -298,13 +382,18 @@ def compute_costs(
     phi_deg: float = 45.0,
     cache: NpzCache | None = None,
     close_nav: bool | None = None,
+    object_collisions: bool = True,
+    margin: float = DEFAULT_MARGIN,
+    resolution: float = DEFAULT_RESOLUTION,
 ) -> CostModel:
-    """Reachability, filters, pick times and navigation times of a scene.
+    """Reachability, filters, pick times, collisions and navigation times of a scene.
 
     The stages, in order: :func:`reachability_stage` (candidate base poses per grasp),
     :func:`filter_stage` (room, obstacles, navigability), :func:`action_stage` (every
-    candidate action), :func:`reduce_stage` (the undominated actions per object and base
-    pose) and :func:`navigation_stage` (travel times).
+    candidate action), :func:`collision_stage` (whole pick motions against the table, the
+    base, the arm and the other objects: exclusions and blockers), :func:`reduce_stage` (the
+    undominated actions per object and base pose) and :func:`navigation_stage` (travel
+    times).
 
     Parameters
     ----------
@@ -319,7 +408,20 @@ def compute_costs(
         ``NpzCache(enabled=False)`` for cold runs).
     close_nav
         Min-plus close the navigation matrix; default: when K <= :data:`NAV_CLOSURE_MAX`.
+    object_collisions
+        Check the picks against the other objects (blockers) and along their whole motion;
+        False gives the geometry-blind costs of the paper (table and base at the waypoints
+        only).
+    margin
+        Clearance (m) by which every object is grown for the checks.
+    resolution
+        Largest motion (m) of any point of the robot between two configurations at which a
+        contact is decided (see :mod:`tableclear.reachability.objects`).
     """
+    if not (np.isfinite(margin) and margin >= 0):
+        raise UserInputError(f"margin must be a finite length >= 0 in m, got {margin!r}")
+    if not (np.isfinite(resolution) and resolution > 0):
+        raise UserInputError(f"resolution must be a positive length in m, got {resolution!r}")
     rob = robot or default_robot()
     lib = library or default_library()
     grid = GridSpec(lam, np.radians(phi_deg))
@@ -336,12 +438,19 @@ def compute_costs(
     lap("reachability")
     poses = filter_stage(scene, rob, grid, reach, warnings)
     lap("filters")
-    rows = reduce_stage(action_stage(reach, poses))
+    m = len(scene.objects)
+    rows = action_stage(reach, poses, m)
     lap("actions")
+    before = rows
+    collisions: dict[str, Any] = {"objects": False}
+    if object_collisions and rob.collision is not None:
+        rows, collisions = collision_stage(scene, rob, lib, reach, poses, rows, margin, resolution)
+    lap("collisions")
+    rows = reduce_stage(rows, m)
 
     # Objects with no action stay in the reports with their reason; the others become the
     # problem's objects 0..N-1, in scene order, and the used base poses its bases.
-    counts = np.bincount(rows.obj, minlength=len(scene.objects))
+    counts = np.bincount(rows.obj, minlength=m)
     reports: list[ObjectReport] = []
     for n, obj in enumerate(scene.objects):
         t = rows.time[rows.obj == n]
@@ -350,7 +459,7 @@ def compute_costs(
                 obj.id,
                 obj.class_name,
                 bool(counts[n]),
-                _unreachable_reason(reach, n, int(counts[n])),
+                _unreachable_reason(reach, n, int(counts[n]), before, scene),
                 int(counts[n]),
                 float(t.min()) if len(t) else float("nan"),
                 float(np.median(t)) if len(t) else float("nan"),
@@ -362,8 +471,13 @@ def compute_costs(
     used, base_of = np.unique(rows.uid, return_inverse=True)
     bases = poses.pose[used]
     cands = reach.cands
-    a_q = [cands[i].q_grasp[r] for i, r in zip(rows.src, rows.row, strict=True)]
-    a_m = [float(cands[i].manipulability[r]) for i, r in zip(rows.src, rows.row, strict=True)]
+    pairs = list(zip(rows.src, rows.row, strict=True))
+    a_q = [cands[i].q_grasp[r] for i, r in pairs]
+    a_pre = [cands[i].q_pre[r] for i, r in pairs]
+    a_lift = [cands[i].q_lift[r] for i, r in pairs]
+    a_tray = [int(cands[i].tray[r]) for i, r in pairs]
+    blockers = [tuple(int(problem_object[b]) for b in np.flatnonzero(h)) for h in rows.hits]
+    a_m = [float(cands[i].manipulability[r]) for i, r in pairs]
 
     nav, start_nav, closed = navigation_stage(scene, poses.world, bases, close_nav, warnings)
     lap("navigation")
@@ -388,6 +502,11 @@ def compute_costs(
         nav=nav,
         start_nav=start_nav,
         nav_closed=closed,
+        action_q_pre=np.asarray(a_pre, dtype=np.float64).reshape(-1, 6),
+        action_q_lift=np.asarray(a_lift, dtype=np.float64).reshape(-1, 6),
+        action_tray=np.asarray(a_tray, dtype=np.int64),
+        action_blockers=blockers,
+        collisions=collisions,
         seconds=seconds,
         warnings=warnings,
     )
@@ -423,6 +542,7 @@ def _geometry_fields(costs: CostModel) -> dict[str, Any]:
         "start": [float(x) for x in scene.robot.start],
         "grid": {"lambda": costs.grid.lam, "phi_deg": float(np.degrees(costs.grid.phi))},
         "nav_closed": costs.nav_closed,
+        "collisions": dict(costs.collisions),
         "warnings": list(costs.warnings),
         "generator": f"tableclear {__version__}",
     }
@@ -444,8 +564,11 @@ def problem_dict(costs: CostModel, include_nav: bool = True) -> dict[str, Any]:
             "cost": float(costs.action_time[a]),
             "grasp": costs.action_grasp[a],
             "q": [float(x) for x in costs.action_q[a]],
+            "q_pregrasp": [float(x) for x in costs.action_q_pre[a]],
+            "q_lift": [float(x) for x in costs.action_q_lift[a]],
             "grasp_pose": pose_to_list(costs.action_T_world_tcp[a]),
             "manipulability": float(costs.action_manipulability[a]),
+            **({"blockers": list(costs.action_blockers[a])} if costs.action_blockers[a] else {}),
         }
         for a in range(len(costs.action_time))
     ]
@@ -497,6 +620,7 @@ def to_problem(costs: CostModel) -> Problem:
             int(costs.action_base[a]),
             float(costs.action_time[a]),
             {"grasp": costs.action_grasp[a]},
+            blockers=costs.action_blockers[a],
         )
         for a in range(len(costs.action_time))
     ]

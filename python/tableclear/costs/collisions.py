@@ -1,0 +1,228 @@
+"""The collision stage of the costs: whole pick motions against the other objects.
+
+Every candidate action (object, grasp, base pose) is checked as the five straight joint legs
+of its pick (:class:`tableclear.reachability.objects.PickChecker`): against the table, the
+mobile base's body and the arm itself, which exclude the action, and against every other
+object on the table, grown by a margin, which become the action's *blockers*: the objects
+that must be gone before it can be taken.
+
+After the check, :func:`pareto_reduce` keeps, per (object, base pose), the grasps that no
+faster grasp at the same pose dominates (one with no more blockers), and
+:func:`settle_unreachable` drops the actions blocked by objects that cannot be grasped at all
+(they stay on the table for good), until nothing changes.
+
+The same checker counts the contacts of a finished plan (:func:`plan_contacts`), for
+geometry-blind plans and for the executor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from tableclear.geometry import BoolArray, FloatArray, IntArray, planar_matrix
+from tableclear.reachability.candidates import GraspCandidates
+from tableclear.reachability.objects import (
+    DEFAULT_MARGIN,
+    ObjectObstacles,
+    PickChecker,
+    grasp_width,
+    payload_box,
+    table_box,
+)
+from tableclear.robot.model import RobotModel
+from tableclear.scene.library import ObjectLibrary
+from tableclear.scene.schema import Scene
+
+DEFAULT_RESOLUTION = 0.01
+"""Default motion resolution of the checks, m: no point of the robot moves more than this
+between two configurations at which a contact is decided (the issue's 1 cm)."""
+
+__all__ = [
+    "DEFAULT_MARGIN",
+    "DEFAULT_RESOLUTION",
+    "CollisionResult",
+    "PickMotions",
+    "check_motions",
+    "pareto_reduce",
+    "plan_contacts",
+    "settle_unreachable",
+]
+
+
+@dataclass(frozen=True)
+class PickMotions:
+    """The motions of A picks as the checker takes them.
+
+    Attributes
+    ----------
+    obj
+        (A,) scene index of the grasped object.
+    T_world_arm
+        (A, 4, 4) arm base frame in the world.
+    q_pre, q_grasp, q_lift
+        (A, 6) joint configurations along the pick.
+    tray
+        (A,) tray release branch.
+    T_object_tcp
+        (A, 4, 4) the grasp in the object frame.
+    """
+
+    obj: IntArray
+    T_world_arm: FloatArray
+    q_pre: FloatArray
+    q_grasp: FloatArray
+    q_lift: FloatArray
+    tray: IntArray
+    T_object_tcp: FloatArray
+
+    @classmethod
+    def of_rows(
+        cls,
+        robot: RobotModel,
+        scene: Scene,
+        library: ObjectLibrary,
+        cands: list[GraspCandidates],
+        grasp_of: list[tuple[int, str]],
+        base_pose: FloatArray,
+        obj: IntArray,
+        src: IntArray,
+        row: IntArray,
+    ) -> PickMotions:
+        """The motions of candidate rows: grasp pose ``src`` (owned by ``grasp_of[src]`` =
+        (scene object, grasp name)), candidate ``row`` of it, at ``base_pose`` (A, 3)."""
+        n = len(obj)
+        q = np.zeros((3, n, 6))
+        tray = np.zeros(n, dtype=np.int64)
+        for i in np.unique(src):
+            sel = np.flatnonzero(src == i)
+            c, r = cands[i], row[sel]
+            q[0, sel], q[1, sel], q[2, sel] = c.q_pre[r], c.q_grasp[r], c.q_lift[r]
+            tray[sel] = c.tray[r]
+        T_object_tcp = np.zeros((n, 4, 4))
+        for i in np.unique(src):
+            n_obj, name = grasp_of[i]
+            g = next(g for g in library[scene.objects[n_obj].class_name].grasps if g.name == name)
+            T_object_tcp[src == i] = g.T_object_tcp
+        T_world_base = planar_matrix(base_pose[:, 0], base_pose[:, 1], base_pose[:, 2])
+        return cls(
+            obj=np.asarray(obj, dtype=np.int64),
+            T_world_arm=T_world_base @ robot.T_base_arm,
+            q_pre=q[0],
+            q_grasp=q[1],
+            q_lift=q[2],
+            tray=tray,
+            T_object_tcp=T_object_tcp,
+        )
+
+
+@dataclass(frozen=True)
+class CollisionResult:
+    """What the checker found for A picks against M objects.
+
+    Attributes
+    ----------
+    excluded
+        (A,) 0 when the motion is free of the table, the base and the arm itself; else the
+        code of what it hits (:data:`tableclear.reachability.objects.EXCLUDED_REASONS`).
+    hits
+        (A, M) objects the motion hits (the action's blockers).
+    configs_checked
+        Configurations whose geometry the checker computed.
+    """
+
+    excluded: npt.NDArray[np.uint8]
+    hits: BoolArray
+    configs_checked: int
+
+
+def check_motions(
+    checker: PickChecker,
+    scene: Scene,
+    library: ObjectLibrary,
+    motions: PickMotions,
+    obstacles: ObjectObstacles,
+) -> CollisionResult:
+    """Check every pick against the table, the base, the arm and ``obstacles`` (scene
+    order; each pick's own object is skipped)."""
+    n = len(motions.obj)
+    if n == 0:
+        return CollisionResult(np.zeros(0, np.uint8), np.zeros((0, len(obstacles)), bool), 0)
+    T_flange = np.zeros((n, 4, 4))
+    half = np.zeros((n, 3))
+    width = np.zeros(n)
+    for n_obj in np.unique(motions.obj):
+        cls = library[scene.objects[int(n_obj)].class_name]
+        for i in np.flatnonzero(motions.obj == n_obj):
+            T_flange[i], half[i] = payload_box(
+                cls, motions.T_object_tcp[i], checker.robot.T_flange_tcp
+            )
+            width[i] = grasp_width(cls, motions.T_object_tcp[i], library.gripper_stroke)
+    res = checker.check(
+        motions.T_world_arm,
+        motions.q_pre,
+        motions.q_grasp,
+        motions.q_lift,
+        motions.tray,
+        obstacles,
+        motions.obj,
+        T_flange,
+        half,
+        width,
+        fixed=[table_box(scene.table)],
+    )
+    return CollisionResult(res.excluded, res.hits, res.configs_checked)
+
+
+def pareto_reduce(key: IntArray, time: FloatArray, hits: BoolArray) -> IntArray:
+    """Rows to keep, for rows sorted by ``key`` and then ``time``: within a key, a row is
+    dominated, and dropped, when an earlier kept row (no slower) has a subset of its
+    blockers; such a row is never worth taking."""
+    keep: list[int] = []
+    start = 0
+    n = len(key)
+    while start < n:
+        end = start + 1
+        while end < n and key[end] == key[start]:
+            end += 1
+        kept: list[int] = []
+        for i in range(start, end):
+            if not any(not (hits[j] & ~hits[i]).any() for j in kept):
+                kept.append(i)
+        keep += kept
+        start = end
+    return np.asarray(keep, dtype=np.int64)
+
+
+def settle_unreachable(obj: IntArray, hits: BoolArray, num_objects: int) -> BoolArray:
+    """Rows that survive dropping every action blocked by an object with no action left,
+    repeated until nothing changes (such an object stays on the table for good)."""
+    alive = np.ones(len(obj), dtype=bool)
+    while True:
+        has = np.zeros(num_objects, dtype=bool)
+        has[obj[alive]] = True
+        doomed = alive & hits[:, ~has].any(axis=1)
+        if not doomed.any():
+            return alive
+        alive &= ~doomed
+
+
+def plan_contacts(
+    checker: PickChecker,
+    scene: Scene,
+    library: ObjectLibrary,
+    motions: PickMotions,
+    margin: float = 0.0,
+) -> list[list[int]]:
+    """For picks executed in order, the objects each one hits among those still on the
+    table (scene indices); ``margin`` 0 counts true contacts of the shapes."""
+    obstacles = ObjectObstacles.from_scene(scene, library, margin)
+    res = check_motions(checker, scene, library, motions, obstacles)
+    gone: set[int] = set()
+    out: list[list[int]] = []
+    for i, n in enumerate(motions.obj):
+        out.append([int(m) for m in np.flatnonzero(res.hits[i]) if int(m) not in gone])
+        gone.add(int(n))
+    return out
