@@ -278,7 +278,7 @@ impl CollisionRobot {
     /// Checks whole picks (home -> pre -> grasp -> lift -> tray -> home); see `_core.pyi`.
     #[pyo3(signature = (home, T_world_arm, q_pre, q_grasp, q_lift, q_tray, caps_closed, skip,
                         payload_T_flange, payload_half, fixed_T, fixed_half, fixed_margin,
-                        obj_T, obj_kind, obj_size, obj_margin, resolution=0.01))]
+                        obj_T, obj_kind, obj_size, obj_margin, resolution=0.01, full=false))]
     #[allow(clippy::too_many_arguments, non_snake_case)]
     fn pick_collisions<'py>(
         &self,
@@ -301,6 +301,7 @@ impl CollisionRobot {
         obj_size: PyReadonlyArray2<'py, f64>,
         obj_margin: PyReadonlyArray1<'py, f64>,
         resolution: f64,
+        full: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let res = resolution_ok(resolution)?;
         let w = world_from(
@@ -381,7 +382,7 @@ impl CollisionRobot {
                 fixed: &w.fixed,
                 objects: &w.objects,
             };
-            check_picks(robot, &scene, &picks, res)
+            check_picks(robot, &scene, &picks, res, full)
         });
         result_dict(py, &out, nm)
     }

@@ -175,9 +175,12 @@ class CollisionRobot:
         obj_size: npt.NDArray[np.float64],
         obj_margin: npt.NDArray[np.float64],
         resolution: float = 0.01,
+        full: bool = False,
     ) -> dict[str, Any]:
         """Checks A picks: home → q_pre → q_grasp (open capsules), q_grasp → q_lift (closed),
-        q_lift → q_tray (closed + payload), q_tray → home (open).
+        q_lift → q_tray (closed + payload), q_tray → home (open). With ``full``, an exclusion
+        does not stop an action's check: its code is reported together with every object hit
+        along the whole pick (for counting contacts).
 
         ``home`` (6,); ``T_world_arm`` (A, 4, 4) arm base poses; ``q_pre``, ``q_grasp``,
         ``q_lift``, ``q_tray`` (A, 6); ``caps_closed`` (A, C, 8) closed-gripper capsules (same

@@ -179,6 +179,10 @@ struct Ctx<'a> {
     skip: Option<usize>,
     self_pairs: &'a [(usize, usize)],
     resolution: f64,
+    /// Record an exclusion and go on collecting object hits instead of stopping (to count
+    /// the contacts of a motion that also hits the table, the base or itself).
+    full: bool,
+    excluded: std::cell::Cell<Option<Excluded>>,
 }
 
 /// `(cos, sin)` of the UR DH twists alpha = [pi/2, 0, 0, pi/2, -pi/2, 0].
@@ -255,6 +259,8 @@ impl<'a> Ctx<'a> {
             skip,
             self_pairs: &robot.self_pairs,
             resolution,
+            full: false,
+            excluded: std::cell::Cell::new(None),
         }
     }
 
@@ -493,6 +499,11 @@ impl<'a> Ctx<'a> {
                     {
                         match obj {
                             Some(j) => hits[j] = true,
+                            None if self.full => {
+                                if self.excluded.get().is_none() {
+                                    self.excluded.set(Some(self.exclusion(t)));
+                                }
+                            }
                             None => return Err(self.exclusion(t)),
                         }
                     }
@@ -528,15 +539,18 @@ impl<'a> Ctx<'a> {
 }
 
 /// Checks one pick: home -> pre -> grasp (open), grasp -> lift (closed), lift -> tray
-/// (closed, carrying), tray -> home (open).
+/// (closed, carrying), tray -> home (open). With `full`, an exclusion does not stop the
+/// check: it is reported with every object hit along the whole pick.
 pub fn check_pick(
     robot: &Robot,
     scene: &Scene<'_>,
     pick: &PickInput,
     resolution: f64,
+    full: bool,
     s: &mut Scratch,
 ) -> Verdict {
-    let ctx = Ctx::new(robot, scene, &pick.t_world_arm, pick.skip, resolution);
+    let mut ctx = Ctx::new(robot, scene, &pick.t_world_arm, pick.skip, resolution);
+    ctx.full = full;
     let mut hits = vec![false; scene.objects.len()];
     let mut configs = 0u64;
     let w = [
@@ -583,7 +597,7 @@ pub fn check_pick(
         }
     }
     Verdict {
-        excluded: Excluded::Free,
+        excluded: ctx.excluded.get().unwrap_or(Excluded::Free),
         hits,
         configs,
     }
@@ -595,11 +609,12 @@ pub fn check_picks(
     scene: &Scene<'_>,
     picks: &[PickInput],
     resolution: f64,
+    full: bool,
 ) -> Vec<Verdict> {
     picks
         .par_iter()
         .map_init(Scratch::default, |s, p| {
-            check_pick(robot, scene, p, resolution, s)
+            check_pick(robot, scene, p, resolution, full, s)
         })
         .collect()
 }

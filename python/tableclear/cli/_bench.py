@@ -128,3 +128,45 @@ def ablation_cmd(
         highlight=False,
     )
     _fail(report.violations)
+
+
+@bench_app.command("clutter")
+def clutter_cmd(
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")],
+    scenes: Annotated[int, typer.Option(help="Number of random dense scenes.")] = 25,
+    objects: Annotated[int, typer.Option("--objects", "-n", help="Objects per scene.")] = 10,
+    seed: Annotated[int, typer.Option(help="Seed of the scenes.")] = 0,
+    lam: Annotated[float, typer.Option("--lambda", help="Translation step λ, m.")] = 0.25,
+    phi: Annotated[float, typer.Option("--phi", help="Yaw step φ, degrees.")] = 45.0,
+    jobs: Annotated[int, typer.Option("--jobs", "-j", help="Worker processes.")] = 1,
+) -> None:
+    """Dense tables: geometry-blind against geometry-aware plans; fails if a safe plan touches
+    an object still on the table."""
+    from tableclear.experiments import clutter
+
+    clutter.check_options(scenes, objects, lam, phi, jobs)
+    with _progress() as bar:
+        task = bar.add_task("scenes", total=scenes)
+        report = clutter.run_clutter(
+            scenes, objects, seed, lam, phi, jobs, on_done=lambda _: bar.advance(task)
+        )
+    summary = clutter.write_outputs(report, out)
+    console.print(clutter.summary_table(summary))
+    sc = summary["safety_cost"]
+    if sc["scenes_compared"]:
+        e = sc["extra_time_pct"]
+        console.print(
+            f"the safe plan takes {e['mean']:+.1f} % on average (median {e['median']:+.1f} %, "
+            f"max {e['max']:+.1f} %) on the {sc['scenes_compared']} scenes where both plans "
+            "clear the same objects",
+            highlight=False,
+        )
+    for x in summary["left_only_by_aware"]:
+        console.print(f"left by the safe plan, scene {x['scene']}: {x['object']}: {x['reason']}")
+    console.print(
+        f"wall time {report.wall_time_s:.1f} s with {jobs} job(s); wrote {out}/results.csv, "
+        "summary.json, clutter.png",
+        highlight=False,
+    )
+    _fail(report.violations)
+    console.print("checks passed: no safe plan touches an object still on the table")

@@ -18,11 +18,12 @@ geometry-blind plans and for the executor.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
-from tableclear.geometry import BoolArray, FloatArray, IntArray, planar_matrix
+from tableclear.geometry import BoolArray, FloatArray, IntArray, invert, planar_matrix
 from tableclear.reachability.candidates import GraspCandidates
 from tableclear.reachability.objects import (
     DEFAULT_MARGIN,
@@ -36,6 +37,9 @@ from tableclear.robot.model import RobotModel
 from tableclear.scene.library import ObjectLibrary
 from tableclear.scene.schema import Scene
 
+if TYPE_CHECKING:
+    from tableclear.costs.problem import CostModel
+
 DEFAULT_RESOLUTION = 0.01
 """Default motion resolution of the checks, m: no point of the robot moves more than this
 between two configurations at which a contact is decided (the issue's 1 cm)."""
@@ -45,9 +49,11 @@ __all__ = [
     "DEFAULT_RESOLUTION",
     "CollisionResult",
     "PickMotions",
+    "PlanContacts",
     "check_motions",
     "pareto_reduce",
     "plan_contacts",
+    "plan_motions",
     "settle_unreachable",
 ]
 
@@ -118,6 +124,27 @@ class PickMotions:
         )
 
 
+def plan_motions(costs: CostModel, actions: list[int]) -> PickMotions:
+    """The motions of a plan's actions (indices into the cost model's actions), in order."""
+    a = np.asarray(actions, dtype=np.int64)
+    scene = costs.scene
+    obj = np.asarray([costs.object_rows[int(n)] for n in costs.action_object[a]], dtype=np.int64)
+    base = costs.bases[costs.action_base[a]].reshape(-1, 3)
+    T_world_base = planar_matrix(base[:, 0], base[:, 1], base[:, 2])
+    T_world_object = np.asarray(
+        [scene.objects[int(n)].T_world_object for n in obj], dtype=np.float64
+    ).reshape(-1, 4, 4)
+    return PickMotions(
+        obj=obj,
+        T_world_arm=T_world_base @ costs.robot.T_base_arm,
+        q_pre=costs.action_q_pre[a].reshape(-1, 6),
+        q_grasp=costs.action_q[a].reshape(-1, 6),
+        q_lift=costs.action_q_lift[a].reshape(-1, 6),
+        tray=costs.action_tray[a],
+        T_object_tcp=invert(T_world_object) @ costs.action_T_world_tcp[a].reshape(-1, 4, 4),
+    )
+
+
 @dataclass(frozen=True)
 class CollisionResult:
     """What the checker found for A picks against M objects.
@@ -144,9 +171,11 @@ def check_motions(
     library: ObjectLibrary,
     motions: PickMotions,
     obstacles: ObjectObstacles,
+    full: bool = False,
 ) -> CollisionResult:
     """Check every pick against the table, the base, the arm and ``obstacles`` (scene
-    order; each pick's own object is skipped)."""
+    order; each pick's own object is skipped). ``full``: report the objects hit even by
+    motions that are excluded."""
     n = len(motions.obj)
     if n == 0:
         return CollisionResult(np.zeros(0, np.uint8), np.zeros((0, len(obstacles)), bool), 0)
@@ -172,6 +201,7 @@ def check_motions(
         half,
         width,
         fixed=[table_box(scene.table)],
+        full=full,
     )
     return CollisionResult(res.excluded, res.hits, res.configs_checked)
 
@@ -209,20 +239,37 @@ def settle_unreachable(obj: IntArray, hits: BoolArray, num_objects: int) -> Bool
         alive &= ~doomed
 
 
+@dataclass(frozen=True)
+class PlanContacts:
+    """What the picks of a plan touch, executed in order.
+
+    Attributes
+    ----------
+    objects
+        Per pick, the scene indices of the objects still on the table that it touches.
+    excluded
+        Per pick, 0, or the code of the table, base or self-collision its motion also hits.
+    """
+
+    objects: list[list[int]]
+    excluded: list[int]
+
+
 def plan_contacts(
     checker: PickChecker,
     scene: Scene,
     library: ObjectLibrary,
     motions: PickMotions,
     margin: float = 0.0,
-) -> list[list[int]]:
-    """For picks executed in order, the objects each one hits among those still on the
-    table (scene indices); ``margin`` 0 counts true contacts of the shapes."""
+) -> PlanContacts:
+    """For picks executed in order, the objects each one touches among those still on the
+    table, and whether it also hits the table, the base or itself; ``margin`` 0 counts true
+    contacts of the shapes."""
     obstacles = ObjectObstacles.from_scene(scene, library, margin)
-    res = check_motions(checker, scene, library, motions, obstacles)
+    res = check_motions(checker, scene, library, motions, obstacles, full=True)
     gone: set[int] = set()
     out: list[list[int]] = []
     for i, n in enumerate(motions.obj):
         out.append([int(m) for m in np.flatnonzero(res.hits[i]) if int(m) not in gone])
         gone.add(int(n))
-    return out
+    return PlanContacts(out, [int(x) for x in res.excluded])

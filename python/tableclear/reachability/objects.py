@@ -432,6 +432,7 @@ class PickChecker:
         grasp_width: float | FloatArray,
         fixed: Sequence[tuple[FloatArray, FloatArray]] = (),
         fixed_margin: float = 0.0,
+        full: bool = False,
     ) -> PickCollisions:
         """Checks A picks in one parallel call.
 
@@ -455,6 +456,9 @@ class PickChecker:
         fixed
             ``(T_world_centre, half extents)`` boxes that exclude an action (the table:
             :func:`table_box`), grown by ``fixed_margin``.
+        full
+            Go on after an exclusion and report every object hit too (counting contacts of
+            motions that also hit the table, the base or the arm itself).
         """
         a = len(np.atleast_1d(skip))
         fT, fh, fm = self._fixed(fixed, fixed_margin)
@@ -479,6 +483,7 @@ class PickChecker:
             f(objects.size),
             f(objects.margin),
             resolution=self.resolution,
+            full=full,
         )
         return PickCollisions(out["excluded"], out["hits"], int(out["configs_checked"]))
 
