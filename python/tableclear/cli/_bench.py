@@ -92,7 +92,11 @@ def paper_cmd(
     )
     console.print(f"wrote {out}/results.csv, summary.json, fig6.png", highlight=False)
     _fail(report.violations)
-    console.print("checks passed: DP ≤ heuristic and DP ≤ naive on every scene", highlight=False)
+    console.print(
+        "checks passed: DP ≤ heuristic and DP ≤ naive on every scene; no step of any plan "
+        "touches an object still on the table",
+        highlight=False,
+    )
 
 
 @bench_app.command("ablation")

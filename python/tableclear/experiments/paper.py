@@ -3,8 +3,9 @@
 Every scene is generated from ``(seed, index)``, its costs are computed once (cold: the
 reachability cache is off, so the cost time is the real computation), and DP, the heuristic
 baseline and the naive baseline are all solved on that same problem. Each plan is checked by
-the independent validator, DP must be proven optimal, and DP must cost no more than either
-baseline; anything else is a *violation* and fails the bench.
+the independent validator, DP must be proven optimal, DP must cost no more than either
+baseline, and no step of any plan may touch an object still on the table (the costs are
+geometry-aware: blockers); anything else is a *violation* and fails the bench.
 
 Scenes run through any :class:`concurrent.futures.Executor`; by default a process pool of
 ``jobs`` workers, or in-process when ``jobs == 1``. Results are put back in scene order, so
@@ -29,14 +30,17 @@ from typing import Any, TypeVar
 import numpy as np
 
 from tableclear._io import atomic_write_text
-from tableclear.costs.problem import compute_costs, to_problem
+from tableclear.costs.collisions import plan_contacts, plan_motions
+from tableclear.costs.problem import CostModel, compute_costs, to_problem
 from tableclear.errors import UserInputError
 from tableclear.experiments.naive import DEFAULT_STEP, naive_plan
 from tableclear.geometry import FloatArray
 from tableclear.planning import Plan, check_plan, solve
 from tableclear.reachability.cache import NpzCache
 from tableclear.reachability.candidates import grid_problems
+from tableclear.reachability.objects import PickChecker
 from tableclear.scene.generate import random_scene
+from tableclear.scene.library import default_library
 
 METHODS: tuple[str, ...] = ("dp", "heuristic", "naive")
 """The compared methods: the proposed DP and the paper's two baselines."""
@@ -59,6 +63,7 @@ CSV_COLUMNS = (
     "grasped",
     "bases_used",
     "optimal",
+    "colliding_steps",
     "plan_time_s",
     "cost_time_s",
 )
@@ -101,6 +106,8 @@ class MethodResult:
     bases_used: int
     optimal: bool
     plan_time_s: float
+    colliding_steps: int = 0
+    """Steps whose motion touches an object still on the table (the project's checker)."""
 
 
 @dataclass(frozen=True)
@@ -122,7 +129,16 @@ def scene_seed(seed: int, index: int) -> int:
     return int(np.random.SeedSequence([seed, index]).generate_state(1)[0])
 
 
-def _reduce(plan: Plan) -> MethodResult:
+def _colliding_steps(costs: CostModel, plan: Plan) -> int:
+    """Steps of ``plan`` that touch an object still on the table (shapes, margin 0)."""
+    if costs.robot.collision is None or not plan.sequence:
+        return 0
+    motions = plan_motions(costs, [s.action for s in plan.sequence])
+    found = plan_contacts(PickChecker(costs.robot), costs.scene, default_library(), motions)
+    return sum(1 for h in found.objects if h)
+
+
+def _reduce(plan: Plan, colliding: int) -> MethodResult:
     nav = math.fsum(s.nav for s in plan.sequence) + (plan.end_nav or 0.0)
     return MethodResult(
         plan.method,
@@ -133,6 +149,7 @@ def _reduce(plan: Plan) -> MethodResult:
         len({s.base for s in plan.sequence}),
         plan.optimal,
         plan.solve_time_s,
+        colliding,
     )
 
 
@@ -157,6 +174,10 @@ def run_scene(task: SceneTask) -> SceneResult:
             check_plan(problem, plans[m])
         except UserInputError as exc:
             violations += [f"{m}: {msg}" for msg in exc.messages]
+    colliding = {m: _colliding_steps(costs, p) for m, p in plans.items()}
+    for m, c in colliding.items():
+        if c:
+            violations.append(f"{m}: {c} step(s) touch an object still on the table")
     if "dp" in plans:
         dp = plans["dp"]
         if not dp.optimal:
@@ -172,7 +193,7 @@ def run_scene(task: SceneTask) -> SceneResult:
         len(costs.bases),
         len(costs.action_time),
         cost_time,
-        {m: _reduce(p) for m, p in plans.items()},
+        {m: _reduce(p, colliding[m]) for m, p in plans.items()},
         tuple(f"{tag}: {v}" for v in violations),
     )
 
@@ -377,6 +398,7 @@ def summarize(report: PaperReport, n_boot: int = N_BOOTSTRAP) -> dict[str, Any]:
             "grasp": describe(r.grasp for r in rows),
             "bases_used": describe(r.bases_used for r in rows),
             "plan_time_s": describe(r.plan_time_s for r in rows),
+            "colliding_steps": sum(r.colliding_steps for r in rows),
         }
     savings: dict[str, Any] = {}
     for i, b in enumerate(BASELINES):
@@ -444,6 +466,7 @@ def results_rows(report: PaperReport) -> list[dict[str, Any]]:
                     "grasped": r.grasped,
                     "bases_used": r.bases_used,
                     "optimal": int(r.optimal),
+                    "colliding_steps": r.colliding_steps,
                     "plan_time_s": f"{r.plan_time_s:.6f}",
                     "cost_time_s": f"{s.cost_time_s:.6f}",
                 }
