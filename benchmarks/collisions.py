@@ -1,12 +1,13 @@
 """Whole-pick collision checks against the objects on the table (target: at most 0.3 s on top
 of the cost computation for every candidate action of a 10-object scene, λ = 0.25 m, φ = 45°).
 
-Run: ``python benchmarks/collisions.py [--seed 0] [--objects 10]``. In one process: the cost
-computation itself (``compute_costs``, cache disabled) as the baseline, then
-:class:`tableclear.reachability.objects.PickChecker` on every candidate action of every grasp
-(the candidates before the scene filters, i.e. at least the actions the problem exports),
-each the median of 5 runs, and the ratio of the two. Also prints how many actions are
-excluded or blocked and the configurations checked per action.
+Run: ``python benchmarks/collisions.py [--seed 0] [--objects 10]``. In one process, each the
+median of 5 runs with the reachability cache disabled: the geometry-blind cost computation
+(``compute_costs(..., object_collisions=False)``, the baseline), the geometry-aware one (the
+default, with the collision stage and blockers) and their difference; then
+:class:`tableclear.reachability.objects.PickChecker` alone on every candidate action of every
+grasp (the candidates before the scene filters). Also prints how many actions are excluded or
+blocked and the configurations checked per action.
 """
 
 from __future__ import annotations
@@ -49,10 +50,18 @@ def main() -> None:
         f"λ = {args.lam} m, φ = {args.phi}°, resolution {args.resolution} m"
     )
 
-    def costs() -> object:
-        return compute_costs(scene, lam=args.lam, phi_deg=args.phi, cache=NpzCache(enabled=False))
+    def costs(aware: bool) -> object:
+        return compute_costs(
+            scene,
+            lam=args.lam,
+            phi_deg=args.phi,
+            cache=NpzCache(enabled=False),
+            object_collisions=aware,
+            resolution=args.resolution,
+        )
 
-    t_costs = median_time(costs, runs=5)
+    t_costs = median_time(lambda: costs(False), runs=5)
+    t_aware = median_time(lambda: costs(True), runs=5)
     rob = default_robot()
     checker = PickChecker(rob, resolution=args.resolution)
     objects = ObjectObstacles.from_scene(scene)
@@ -77,12 +86,17 @@ def main() -> None:
     print(
         f"configurations checked: {r.configs_checked} ({r.configs_checked / max(n, 1):.1f} per action)"
     )
-    print(f"cost computation (median of 5): {t_costs:.3f} s")
+    print(f"costs, geometry-blind (median of 5): {t_costs:.3f} s")
+    print(f"costs, geometry-aware (median of 5): {t_aware:.3f} s")
+    extra = t_aware - t_costs
+    print(
+        f"blockers on top of the blind costs: {extra:.3f} s (ratio aware / blind {t_aware / t_costs:.2f})"
+    )
     print(
         f"collision check  (median of 5): {t_check:.3f} s  ({1e6 * t_check / max(n, 1):.1f} µs per action)"
     )
     print(f"ratio check / costs: {t_check / t_costs:.2f}")
-    verdict = "meets" if t_check <= TARGET_S else "misses"
+    verdict = "meets" if extra <= TARGET_S else "misses"
     print(f"target: at most {TARGET_S} s on top of the costs: {verdict} it")
 
 
