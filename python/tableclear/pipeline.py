@@ -87,6 +87,13 @@ class ScenePlan:
         """Ids of the objects no base pose reaches (left out of the plan)."""
         return [o.id for o in self.costs.unreachable]
 
+    @property
+    def left(self) -> list[tuple[str, str]]:
+        """(id, reason) of the objects reachable but left on the table: every order that
+        clears them would sweep the arm through an object that cannot be removed first."""
+        ids = [self.scene.objects[r].id for r in self.costs.object_rows]
+        return [(ids[x["object"]], str(x["reason"])) for x in self.plan.left]
+
     def to_json(self) -> dict[str, Any]:
         """The plan (``tableclear-plan/1``) with a ``steps`` list in the scene's terms."""
         data = self.plan.to_json()
@@ -103,6 +110,8 @@ class ScenePlan:
             for s in self.steps
         ]
         data["unreachable"] = self.unreachable
+        if self.left:
+            data["left_ids"] = [{"object_id": i, "reason": r} for i, r in self.left]
         return data
 
     def paths(self) -> list[list[tuple[float, float]]]:

@@ -92,3 +92,15 @@ def test_bases_cut_off_from_the_start_are_dropped_not_fatal() -> None:
             assert rep.reason.startswith(
                 ("blocked by obstacles", "every motion that reaches", "every grasp hits")
             )
+
+
+def test_objects_blocking_each_other_are_left_with_their_reasons() -> None:
+    # Two mugs 2 cm apart: every grasp of each sweeps through the other.
+    scene = random_scene(0, 8, clutter="dense")
+    sp = plan_scene(scene)
+    check_plan(sp.problem, sp.plan)
+    left = dict(sp.left)
+    assert set(left) == {"mug-1", "mug-2"}
+    assert "hits mug-2" in left["mug-1"] and "hits mug-1" in left["mug-2"]
+    assert len(sp.steps) + len(left) + len(sp.unreachable) == len(scene.objects)
+    assert {x["object_id"] for x in sp.to_json()["left_ids"]} == set(left)

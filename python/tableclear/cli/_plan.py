@@ -54,6 +54,8 @@ def render_scene_plan(sp: ScenePlan, out: Console, title: str) -> None:
     for oid in sp.unreachable:
         rep = next(o for o in sp.costs.objects if o.id == oid)
         out.print(f"[yellow]not planned (unreachable):[/] {oid} ({rep.class_name}): {rep.reason}")
+    for oid, why in sp.left:
+        out.print(f"[yellow]left on the table:[/] {oid}: {why}", highlight=False)
 
 
 @app.command("plan")

@@ -374,18 +374,12 @@ def summary_table(summary: dict[str, Any]) -> Any:
     t = Table(
         title=f"Dense tables: {cfg['scenes']} scenes × {cfg['objects']} objects, "
         f"λ = {cfg['lambda']:g} m, φ = {cfg['phi_deg']:g}°",
+        caption="hit: touches an object still on the table; fixed: steps whose motion also "
+        "hits the table, the base or the arm itself; cost: mean s; costs: median s per scene",
         box=box.SIMPLE_HEAD,
         pad_edge=False,
     )
-    for col in (
-        "plan",
-        "plans hit",
-        "steps hit",
-        "table/base/self",
-        "left",
-        "mean cost",
-        "costs s",
-    ):
+    for col in ("plan", "plans hit", "steps hit", "fixed", "left", "cost", "costs"):
         t.add_column(col, justify="left" if col == "plan" else "right", no_wrap=True)
     for v in VARIANTS:
         r = summary["variants"][v]
