@@ -68,17 +68,32 @@ def paper_cmd(
     phi: Annotated[float, typer.Option("--phi", help="Yaw step φ, degrees.")] = 45.0,
     q: Annotated[float, typer.Option("--q", help="Naive baseline's stop spacing, m.")] = 0.25,
     jobs: Annotated[int, typer.Option("--jobs", "-j", help="Worker processes.")] = 1,
+    geometry: Annotated[
+        str,
+        typer.Option(
+            help="'aware' (whole-motion checks and blockers, the default) or 'blind' (the "
+            "paper's costs: table and base at the waypoints only)."
+        ),
+    ] = "aware",
 ) -> None:
     """The paper's Fig. 6: DP, heuristic and naive on seeded scenes; fails if DP loses."""
     from tableclear.experiments import paper
 
-    paper.check_options(scenes, objects, lam, phi, q)
+    paper.check_options(scenes, objects, lam, phi, q, geometry)
     if jobs < 1:
         raise UserInputError(f"--jobs: must be >= 1, got {jobs}")
     with _progress() as bar:
         task = bar.add_task("scenes", total=scenes)
         report = paper.run_paper(
-            scenes, objects, seed, lam, phi, q, jobs, on_done=lambda _: bar.advance(task)
+            scenes,
+            objects,
+            seed,
+            lam,
+            phi,
+            q,
+            jobs,
+            on_done=lambda _: bar.advance(task),
+            geometry=geometry,
         )
     summary = paper.write_outputs(report, out)
     console.print(paper.summary_table(summary))
@@ -93,8 +108,12 @@ def paper_cmd(
     console.print(f"wrote {out}/results.csv, summary.json, fig6.png", highlight=False)
     _fail(report.violations)
     console.print(
-        "checks passed: DP ≤ heuristic and DP ≤ naive on every scene; no step of any plan "
-        "touches an object still on the table",
+        "checks passed: DP ≤ heuristic and DP ≤ naive on every scene"
+        + (
+            "; no step of any plan touches an object still on the table"
+            if geometry == "aware"
+            else ""
+        ),
         highlight=False,
     )
 

@@ -43,6 +43,8 @@ from tableclear.scene.generate import random_scene
 from tableclear.scene.library import default_library
 
 METHODS: tuple[str, ...] = ("dp", "heuristic", "naive")
+GEOMETRIES: tuple[str, ...] = ("aware", "blind")
+"""Costs with the objects' geometry (blockers, whole-motion checks) or without (the paper's)."""
 """The compared methods: the proposed DP and the paper's two baselines."""
 BASELINES: tuple[str, ...] = ("heuristic", "naive")
 PAPER_SAVING_PCT = {"naive": 40.0, "heuristic": 33.0}
@@ -92,6 +94,7 @@ class SceneTask:
     phi_deg: float
     q: float
     methods: tuple[str, ...] = METHODS
+    geometry: str = "aware"
 
 
 @dataclass(frozen=True)
@@ -160,7 +163,13 @@ def run_scene(task: SceneTask) -> SceneResult:
     """
     scene = random_scene(task.scene_seed, task.n_objects)
     t0 = time.perf_counter()
-    costs = compute_costs(scene, lam=task.lam, phi_deg=task.phi_deg, cache=NpzCache(enabled=False))
+    costs = compute_costs(
+        scene,
+        lam=task.lam,
+        phi_deg=task.phi_deg,
+        cache=NpzCache(enabled=False),
+        object_collisions=task.geometry == "aware",
+    )
     problem = to_problem(costs)
     cost_time = time.perf_counter() - t0
     plans: dict[str, Plan] = {}
@@ -176,7 +185,7 @@ def run_scene(task: SceneTask) -> SceneResult:
             violations += [f"{m}: {msg}" for msg in exc.messages]
     colliding = {m: _colliding_steps(costs, p) for m, p in plans.items()}
     for m, c in colliding.items():
-        if c:
+        if c and task.geometry == "aware":
             violations.append(f"{m}: {c} step(s) touch an object still on the table")
     if "dp" in plans:
         dp = plans["dp"]
@@ -272,6 +281,7 @@ class PaperReport:
     jobs: int
     scenes: list[SceneResult] = field(default_factory=list)
     wall_time_s: float = 0.0
+    geometry: str = "aware"
 
     @property
     def violations(self) -> list[str]:
@@ -283,9 +293,13 @@ class PaperReport:
         return np.array([s.methods[method].cost for s in self.scenes], dtype=np.float64)
 
 
-def check_options(n_scenes: int, n_objects: int, lam: float, phi_deg: float, q: float) -> None:
+def check_options(
+    n_scenes: int, n_objects: int, lam: float, phi_deg: float, q: float, geometry: str = "aware"
+) -> None:
     """Reject options no run can use, with the option's name."""
     msgs = []
+    if geometry not in GEOMETRIES:
+        msgs.append(f"--geometry: {geometry!r} is unknown; choose one of {', '.join(GEOMETRIES)}")
     if n_scenes < 1:
         msgs.append(f"--scenes: must be >= 1, got {n_scenes}")
     if n_objects < 1:
@@ -307,6 +321,7 @@ def run_paper(
     jobs: int = 1,
     executor: Executor | None = None,
     on_done: Callable[[SceneResult], None] | None = None,
+    geometry: str = "aware",
 ) -> PaperReport:
     """Run the three methods on ``n_scenes`` seeded scenes.
 
@@ -322,11 +337,17 @@ def run_paper(
         Parallelism: an executor of your own, or :func:`make_executor` ``(jobs)``.
     on_done
         Called with each scene's result as it completes (progress bars).
+    geometry
+        ``"aware"`` (the default costs: whole-motion checks and blockers; a step touching
+        an object still on the table is a violation) or ``"blind"`` (the paper's costs).
     """
-    check_options(n_scenes, n_objects, lam, phi_deg, q)
+    check_options(n_scenes, n_objects, lam, phi_deg, q, geometry)
     t0 = time.perf_counter()
-    tasks = [SceneTask(i, scene_seed(seed, i), n_objects, lam, phi_deg, q) for i in range(n_scenes)]
-    report = PaperReport(n_scenes, n_objects, seed, lam, phi_deg, q, jobs)
+    tasks = [
+        SceneTask(i, scene_seed(seed, i), n_objects, lam, phi_deg, q, geometry=geometry)
+        for i in range(n_scenes)
+    ]
+    report = PaperReport(n_scenes, n_objects, seed, lam, phi_deg, q, jobs, geometry=geometry)
     report.scenes = run_tasks(tasks, jobs, executor, on_done)
     report.wall_time_s = time.perf_counter() - t0
     return report
@@ -423,6 +444,7 @@ def summarize(report: PaperReport, n_boot: int = N_BOOTSTRAP) -> dict[str, Any]:
             "lambda": report.lam,
             "phi_deg": report.phi_deg,
             "naive_q": report.q,
+            "geometry": report.geometry,
             "jobs": report.jobs,
             "bootstrap_resamples": n_boot,
         },
