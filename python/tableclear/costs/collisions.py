@@ -40,6 +40,11 @@ from tableclear.scene.schema import Scene
 if TYPE_CHECKING:
     from tableclear.costs.problem import CostModel
 
+UNCERTAINTY_SIGMAS = 3.0
+"""Objects are grown by this many standard deviations of their estimated position
+(``SceneObject.position_sigma``, written by the world model) on top of the margin: along the
+least certain direction, 3 sigma leave a true position outside in 0.13 % of cases."""
+
 DEFAULT_RESOLUTION = 0.01
 """Default motion resolution of the checks, m: no point of the robot moves more than this
 between two configurations at which a contact is decided (the issue's 1 cm)."""
@@ -47,10 +52,12 @@ between two configurations at which a contact is decided (the issue's 1 cm)."""
 __all__ = [
     "DEFAULT_MARGIN",
     "DEFAULT_RESOLUTION",
+    "UNCERTAINTY_SIGMAS",
     "CollisionResult",
     "PickMotions",
     "PlanContacts",
     "check_motions",
+    "object_margins",
     "pareto_reduce",
     "plan_contacts",
     "plan_motions",
@@ -204,6 +211,14 @@ def check_motions(
         full=full,
     )
     return CollisionResult(res.excluded, res.hits, res.configs_checked)
+
+
+def object_margins(scene: Scene, margin: float) -> FloatArray:
+    """(M,) growth of every scene object for the checks: ``margin`` plus
+    :data:`UNCERTAINTY_SIGMAS` times its position uncertainty, when the scene has one."""
+    sigma = np.array([o.position_sigma or 0.0 for o in scene.objects], dtype=np.float64)
+    out: FloatArray = margin + UNCERTAINTY_SIGMAS * sigma
+    return out
 
 
 def pareto_reduce(key: IntArray, time: FloatArray, hits: BoolArray) -> IntArray:

@@ -30,6 +30,7 @@ from tableclear.costs.collisions import (
     DEFAULT_RESOLUTION,
     PickMotions,
     check_motions,
+    object_margins,
     pareto_reduce,
     settle_unreachable,
 )
@@ -282,8 +283,8 @@ def collision_stage(
     resolution: float,
 ) -> tuple[_Rows, dict[str, Any]]:
     """Every candidate pick's whole motion against the table, the base, the arm itself (which
-    exclude it) and the other objects grown by ``margin`` (its blockers); see
-    :mod:`tableclear.costs.collisions`."""
+    exclude it) and the other objects grown by ``margin`` and their position uncertainty
+    (its blockers); see :mod:`tableclear.costs.collisions`."""
     checker = PickChecker(robot, resolution=resolution)
     motions = PickMotions.of_rows(
         robot,
@@ -296,7 +297,7 @@ def collision_stage(
         rows.src,
         rows.row,
     )
-    obstacles = ObjectObstacles.from_scene(scene, library, margin)
+    obstacles = ObjectObstacles.from_scene(scene, library, object_margins(scene, margin))
     res = check_motions(checker, scene, library, motions, obstacles)
     rows.hits = res.hits
     info = {

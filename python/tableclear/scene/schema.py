@@ -69,12 +69,18 @@ class Table(_Model):
 
 
 class SceneObject(_Model):
-    """An object on the table: id, class, and pose of its frame in the world frame."""
+    """An object on the table: id, class, and pose of its frame in the world frame.
+
+    ``position_sigma`` (optional, m) is the standard deviation of the estimated position
+    along its least certain direction in the floor plane, as the world model writes it; the
+    collision checks grow the object by a multiple of it.
+    """
 
     id: str = Field(min_length=1)
     class_name: str = Field(alias="class", min_length=1)
     position: Vec3
     orientation: Quat
+    position_sigma: float | None = Field(default=None, ge=0.0, le=1.0)
 
     @field_validator("orientation")
     @classmethod

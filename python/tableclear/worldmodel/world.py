@@ -269,7 +269,8 @@ class WorldModel:
             yaw = 0.0
             if a.orientation is not None and lib[a.class_name].shape == "box":
                 yaw = yaw_of_matrix(quat_to_matrix(a.orientation))
-            objs.append(_scene_object(a.id, a.class_name, xy, yaw, top_z))
+            sigma = float(np.sqrt(max(np.linalg.eigvalsh(a.covariance[:2, :2]).max(), 0.0)))
+            objs.append(_scene_object(a.id, a.class_name, xy, yaw, top_z, sigma))
             weight.append(float(np.trace(a.covariance)))
         # Move overhanging objects in, then separate overlapping ones; repeat to settle.
         for _ in range(50):
@@ -346,7 +347,9 @@ def _quat_mul(a: FloatArray, b: FloatArray) -> FloatArray:
     )
 
 
-def _scene_object(oid: str, cls: str, xy: FloatArray, yaw: float, z: float) -> SceneObject:
+def _scene_object(
+    oid: str, cls: str, xy: FloatArray, yaw: float, z: float, sigma: float | None = None
+) -> SceneObject:
     q = quat_from_yaw(yaw)
     return SceneObject.model_validate(
         {
@@ -354,6 +357,7 @@ def _scene_object(oid: str, cls: str, xy: FloatArray, yaw: float, z: float) -> S
             "class": cls,
             "position": (round(float(xy[0]), 4), round(float(xy[1]), 4), z),
             "orientation": tuple(float(c) for c in q),
+            "position_sigma": None if sigma is None else round(min(sigma, 1.0), 5),
         }
     )
 
