@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from tableclear.costs.collisions import DEFAULT_MARGIN
 from tableclear.costs.navigation import NavWorld, reference_path
 from tableclear.costs.problem import CostModel, compute_costs, to_problem
 from tableclear.planning import Plan, Problem, solve
@@ -146,6 +147,8 @@ def plan_scene(
     robot: RobotModel | None = None,
     time_limit: float | None = None,
     cache: NpzCache | None = None,
+    object_collisions: bool = True,
+    margin: float = DEFAULT_MARGIN,
 ) -> ScenePlan:
     """Compute the costs of a scene and solve its sequencing problem.
 
@@ -163,13 +166,24 @@ def plan_scene(
         Seconds for the DP; past it, the best plan found so far with ``optimal=False``.
     cache
         Reachability cache (default directory when None).
+    object_collisions, margin
+        Check the picks against the other objects, grown by ``margin`` (m); see
+        :func:`tableclear.costs.problem.compute_costs`.
 
     Returns
     -------
     ScenePlan
         The plan; objects that no base pose reaches are listed in ``unreachable``.
     """
-    costs = compute_costs(scene, robot=robot, lam=lam, phi_deg=phi_deg, cache=cache)
+    costs = compute_costs(
+        scene,
+        robot=robot,
+        lam=lam,
+        phi_deg=phi_deg,
+        cache=cache,
+        object_collisions=object_collisions,
+        margin=margin,
+    )
     problem = to_problem(costs)
     return ScenePlan(scene, costs, problem, solve(problem, method=method, time_limit=time_limit))
 

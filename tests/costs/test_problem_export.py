@@ -95,6 +95,16 @@ def test_cli_costs_problem_and_bad_options(tmp_path: Path) -> None:
     assert r.returncode == 2 and "--phi" in r.stderr and "Traceback" not in r.stderr
     r = _cli("costs", str(scene), "--lambda", "0", env_dir=tmp_path / "c")
     assert r.returncode == 2 and "--lambda" in r.stderr
+    r = _cli("costs", str(scene), "--margin", "0.02", env_dir=tmp_path / "c")
+    assert r.returncode == 0 and "have blockers" in r.stdout and "grown by 2 cm" in r.stdout
+    for bad in ("-0.01", "nan", "5"):
+        r = _cli("plan", str(scene), "--margin", bad, env_dir=tmp_path / "c")
+        assert r.returncode == 2 and "--margin" in r.stderr and "Traceback" not in r.stderr
+    r = _cli("problem", str(scene), "-o", str(tmp_path / "b.json"), "--geometry-blind",
+             env_dir=tmp_path / "c")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    blind = json.loads((tmp_path / "b.json").read_text())
+    assert not blind["collisions"]["objects"] and not any("blockers" in a for a in blind["actions"])
 
 
 def test_streamed_file_equals_the_problem_dict(tmp_path: Path) -> None:

@@ -11,6 +11,7 @@ import typer
 from rich.table import Table
 
 from tableclear.cli._app import app, console
+from tableclear.costs.collisions import DEFAULT_MARGIN
 from tableclear.costs.problem import CostModel, compute_costs, write_problem
 from tableclear.errors import UserInputError
 from tableclear.reachability.cache import NpzCache
@@ -24,6 +25,24 @@ PhiOpt = Annotated[float, typer.Option("--phi", help="Yaw step φ of the grid, d
 NoCacheOpt = Annotated[
     bool, typer.Option("--no-cache", help="Ignore and do not write the reachability cache.")
 ]
+MarginOpt = Annotated[
+    float,
+    typer.Option("--margin", help="Clearance by which the objects are grown for the checks, m."),
+]
+BlindOpt = Annotated[
+    bool,
+    typer.Option(
+        "--geometry-blind",
+        help="Ignore the objects' geometry (the paper's costs: no blockers, table and base "
+        "checked at the waypoints only).",
+    ),
+]
+
+
+def check_margin(margin: float) -> None:
+    """Validate the ``--margin`` option."""
+    if not (math.isfinite(margin) and 0.0 <= margin <= 1.0):
+        raise UserInputError(f"--margin: must be a length from 0 to 1 m, got {margin:g}")
 
 
 def check_grid(lam: float, phi: float) -> None:
@@ -32,10 +51,20 @@ def check_grid(lam: float, phi: float) -> None:
         raise UserInputError(*(f"--{name}: {msg}" for name, msg in problems))
 
 
-def _costs(scene_path: Path, lam: float, phi: float, no_cache: bool) -> CostModel:
+def _costs(
+    scene_path: Path, lam: float, phi: float, no_cache: bool, margin: float, blind: bool
+) -> CostModel:
     check_grid(lam, phi)
+    check_margin(margin)
     scene = load_scene(str(scene_path))
-    return compute_costs(scene, lam=lam, phi_deg=phi, cache=NpzCache(enabled=not no_cache))
+    return compute_costs(
+        scene,
+        lam=lam,
+        phi_deg=phi,
+        cache=NpzCache(enabled=not no_cache),
+        object_collisions=not blind,
+        margin=margin,
+    )
 
 
 def _report_unreachable(costs: CostModel) -> None:
@@ -54,9 +83,11 @@ def costs_cmd(
     lam: LambdaOpt = 0.25,
     phi: PhiOpt = 45.0,
     no_cache: NoCacheOpt = False,
+    margin: MarginOpt = DEFAULT_MARGIN,
+    geometry_blind: BlindOpt = False,
 ) -> None:
     """Per object: candidate base poses and pick times; optionally plot them."""
-    costs = _costs(scene, lam, phi, no_cache)
+    costs = _costs(scene, lam, phi, no_cache, margin, geometry_blind)
     t = Table(title=f"{scene}: λ = {lam:g} m, φ = {phi:g}°, K = {len(costs.bases)} base poses")
     for col in ("object", "class", "bases", "min pick (s)", "median pick (s)"):
         t.add_column(col)
@@ -69,6 +100,14 @@ def costs_cmd(
             t.add_row(o.id, o.class_name, "0", "unreachable", "-")
     console.print(t)
     _report_unreachable(costs)
+    if costs.collisions.get("objects"):
+        blocked = sum(1 for b in costs.action_blockers if b)
+        console.print(
+            f"{blocked} of {len(costs.action_time)} actions have blockers (objects to remove "
+            f"first); {costs.collisions['excluded']} candidate picks excluded (their motion "
+            f"hits the table, the base or the arm); objects grown by {margin * 100:g} cm",
+            highlight=False,
+        )
     secs = costs.seconds
     console.print(
         "computed in "
@@ -92,9 +131,11 @@ def problem_cmd(
     lam: LambdaOpt = 0.25,
     phi: PhiOpt = 45.0,
     no_cache: NoCacheOpt = False,
+    margin: MarginOpt = DEFAULT_MARGIN,
+    geometry_blind: BlindOpt = False,
 ) -> None:
     """Write the planning problem (costs and geometry) of a scene as JSON."""
-    costs = _costs(scene, lam, phi, no_cache)
+    costs = _costs(scene, lam, phi, no_cache, margin, geometry_blind)
     write_problem(costs, output)
     n_reach = len(costs.object_rows)
     console.print(

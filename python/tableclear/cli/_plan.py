@@ -13,8 +13,17 @@ from rich.table import Table
 
 from tableclear._io import atomic_write_text
 from tableclear.cli._app import app, console
-from tableclear.cli._costs import LambdaOpt, NoCacheOpt, PhiOpt, check_grid
+from tableclear.cli._costs import (
+    BlindOpt,
+    LambdaOpt,
+    MarginOpt,
+    NoCacheOpt,
+    PhiOpt,
+    check_grid,
+    check_margin,
+)
 from tableclear.cli._solve import check_method
+from tableclear.costs.collisions import DEFAULT_MARGIN
 from tableclear.pipeline import ScenePlan, plan_scene
 from tableclear.planning.solve import METHODS
 from tableclear.planning.validate import check_plan
@@ -77,10 +86,13 @@ def plan_command(
         float | None, typer.Option("--time-limit", help="Seconds for the DP.")
     ] = None,
     no_cache: NoCacheOpt = False,
+    margin: MarginOpt = DEFAULT_MARGIN,
+    geometry_blind: BlindOpt = False,
 ) -> None:
     """Plan base poses, grasps and their order for a scene, minimising the total time."""
     check_method(method)
     check_grid(lam, phi)
+    check_margin(margin)
     sc = load_scene(str(scene))
     sp = plan_scene(
         sc,
@@ -89,6 +101,8 @@ def plan_command(
         phi_deg=phi,
         time_limit=time_limit,
         cache=NpzCache(enabled=not no_cache),
+        object_collisions=not geometry_blind,
+        margin=margin,
     )
     check_plan(sp.problem, sp.plan)
     if output is not None:
