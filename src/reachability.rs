@@ -27,7 +27,8 @@ pub struct Aabb {
     pub hi: [f64; 3],
 }
 
-const ALPHA_COS_SIN: [(f64, f64); 6] = [
+/// `(cos, sin)` of the UR DH twists alpha = [pi/2, 0, 0, pi/2, -pi/2, 0].
+pub(crate) const ALPHA_COS_SIN: [(f64, f64); 6] = [
     (0.0, 1.0),
     (1.0, 0.0),
     (1.0, 0.0),

@@ -8,7 +8,7 @@ use super::shapes::{
 };
 use super::shapes::{Shape, Vec3};
 use crate::kinematics::{mul, Affine, UrDh};
-use crate::reachability::dh_frames;
+use crate::reachability::{dh_frames, ALPHA_COS_SIN};
 
 /// Most capsules a robot may have (the fixed-size per-configuration buffers).
 pub const MAX_CAPSULES: usize = 16;
@@ -184,16 +184,6 @@ struct Ctx<'a> {
     full: bool,
     excluded: std::cell::Cell<Option<Excluded>>,
 }
-
-/// `(cos, sin)` of the UR DH twists alpha = [pi/2, 0, 0, pi/2, -pi/2, 0].
-const ALPHA_COS_SIN: [(f64, f64); 6] = [
-    (0.0, 1.0),
-    (1.0, 0.0),
-    (1.0, 0.0),
-    (0.0, 1.0),
-    (0.0, -1.0),
-    (1.0, 0.0),
-];
 
 /// Per joint (0-based `k`), a bound of the distance from joint `k`'s axis of every point
 /// whose convex hull is a body fixed in DH frame `frame` (see the module comment): zero for
