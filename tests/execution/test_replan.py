@@ -7,6 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
+from tableclear.costs.problem import compute_costs
 from tableclear.execution import (
     actions_from_costs,
     refine_actions,
@@ -20,30 +21,58 @@ from tableclear.planning.problem import Problem
 
 
 def brute_force(problem: Problem) -> float:
-    """Least cost over every order, with a layered shortest path over the actions per order.
+    """Least cost over every order, with a layered shortest path over the actions per order
+    (only actions whose blockers come earlier in the order; orders with none are out).
 
     Independent of the Rust solvers: plain numpy, exhaustive over the orders.
     """
-    by_obj: dict[int, list[tuple[int, float]]] = {}
+    by_obj: dict[int, list[tuple[int, float, set[int]]]] = {}
     for a in problem.actions:
-        by_obj.setdefault(a.object, []).append((a.base, a.cost))
+        by_obj.setdefault(a.object, []).append((a.base, a.cost, set(a.blockers)))
     best = np.inf
     for order in itertools.permutations(range(problem.num_objects)):
-        first = by_obj[order[0]]
-        cost = np.array([problem.start_nav[b] + t for b, t in first])
-        prev = np.array([b for b, _ in first])
-        for o in order[1:]:
-            nxt = by_obj[o]
+        cost = np.zeros(1)
+        prev: np.ndarray | None = None
+        for i, o in enumerate(order):
+            nxt = [(b, t) for b, t, need in by_obj[o] if need <= set(order[:i])]
+            if not nxt:
+                break
             bases = np.array([b for b, _ in nxt])
             times = np.array([t for _, t in nxt])
-            cost = (cost[:, None] + problem.nav[np.ix_(prev, bases)]).min(axis=0) + times
+            nav = (
+                problem.start_nav[bases][None] if prev is None else problem.nav[np.ix_(prev, bases)]
+            )
+            cost = (cost[:, None] + nav).min(axis=0) + times
             prev = bases
-        best = min(best, float(cost.min()))
+        else:
+            best = min(best, float(cost.min()))
     return best
 
 
 def test_refined_actions_at_the_planned_pose_are_the_cost_models(planned: ScenePlan) -> None:
+    """Same actions, grasps, configurations and blockers (Pareto grasps per base included);
+    candidates at base poses the cost model dropped (every pick there excluded or blocked
+    by an unreachable object) are counted as dropped."""
     c = planned.costs
+    assert any(c.action_blockers), "no blockers in the scene: the test would test nothing"
+    for n, row in enumerate(c.object_rows):
+        o = c.scene.objects[row]
+        new = refine_actions(c, n, o.class_name, o.T_world_object)
+        old = actions_from_costs(c, n)
+        order = np.lexsort((old.time, old.base))
+        np.testing.assert_array_equal(new.base, old.base[order])
+        np.testing.assert_allclose(new.time, old.time[order], atol=1e-9)
+        assert new.grasp == [old.grasp[i] for i in order]
+        assert new.q_grasp is not None and old.q_grasp is not None
+        np.testing.assert_allclose(new.q_grasp, old.q_grasp[order], atol=1e-9)
+        assert list(new.blockers) == [old.blockers[i] for i in order]
+        assert new.executable and not old.executable
+
+
+def test_refined_actions_of_geometry_blind_costs_keep_the_fastest_grasp_per_base(
+    planned: ScenePlan,
+) -> None:
+    c = compute_costs(planned.scene, robot=planned.costs.robot, object_collisions=False)
     for n, row in enumerate(c.object_rows):
         o = c.scene.objects[row]
         new = refine_actions(c, n, o.class_name, o.T_world_object)
@@ -51,10 +80,7 @@ def test_refined_actions_at_the_planned_pose_are_the_cost_models(planned: SceneP
         order = np.argsort(old.base)
         np.testing.assert_array_equal(new.base, old.base[order])
         np.testing.assert_allclose(new.time, old.time[order], atol=1e-9)
-        assert new.grasp == [old.grasp[i] for i in order]
-        assert new.q_grasp is not None and old.q_grasp is not None
-        np.testing.assert_allclose(new.q_grasp, old.q_grasp[order], atol=1e-9)
-        assert new.dropped == 0 and new.executable and not old.executable
+        assert new.dropped == 0 and not any(new.blockers) and not any(old.blockers)
 
 
 def test_remaining_problem_from_the_start_is_the_original_problem(planned: ScenePlan) -> None:
@@ -71,7 +97,7 @@ def test_remaining_problem_from_a_base_is_solved_optimally(planned: ScenePlan) -
     c = planned.costs
     first = planned.plan.sequence[0]
     rest = {n: actions_from_costs(c, n) for n in range(len(c.object_rows)) if n != first.object}
-    sub = remaining_problem(c, rest, first.base)
+    sub = remaining_problem(c, rest, first.base, gone={first.object})
     assert sub.problem.num_objects == len(c.object_rows) - 1
     np.testing.assert_allclose(sub.problem.start_nav, c.nav[first.base, sub.bases])
     plan = solve(sub.problem, method="dp")
@@ -80,7 +106,11 @@ def test_remaining_problem_from_a_base_is_solved_optimally(planned: ScenePlan) -
     # The rest of the original plan is feasible for it, so the DP is no worse than it.
     tail = planned.plan.sequence[1:]
     slot = {int(a): i for n in rest for i, a in enumerate(np.flatnonzero(c.action_object == n))}
-    tail_cost = sequence_cost(c, rest, [(s.object, slot[s.action]) for s in tail], first.base)
+    tail_seq = [(s.object, slot[s.action]) for s in tail]
+    tail_cost = sequence_cost(c, rest, tail_seq, first.base, gone={first.object})
+    # Without the first object gone, an action it blocks cannot be taken.
+    blocked_by_first = any(first.object in rest[n].blockers[i] for n, i in tail_seq)
+    assert np.isinf(sequence_cost(c, rest, tail_seq, first.base)) == blocked_by_first
     assert tail_cost == pytest.approx(planned.plan.cost - first.nav - first.grasp, abs=1e-9)
     assert plan.cost <= tail_cost + 1e-9
 

@@ -13,7 +13,7 @@ from tableclear.execution import ExecutionParams, ExecutionResult, execute, refi
 from tableclear.execution.replan import actions_from_costs
 from tableclear.geometry import planar_matrix, quat_to_matrix, yaw_of_matrix
 from tableclear.pipeline import ScenePlan, plan_scene
-from tableclear.planning import Problem
+from tableclear.planning import Problem, validate_plan
 from tableclear.planning.problem import Action
 from tableclear.scene.schema import Scene, SceneObject
 
@@ -156,9 +156,19 @@ def test_perturbed_pose_invalidating_the_next_action_triggers_an_optimal_replan(
 
 def test_small_changes_keep_the_plan(planned: ScenePlan) -> None:
     res = execute(planned, planned.scene, ExecutionParams(seed=1, grasp_failure_prob=0.0))
-    # The wrist camera's millimetres change pick times a little; nothing forces a replan.
-    assert all(r.reason == "cheaper" for r in res.replans)
+    # The wrist camera's millimetres change pick times a little; a replan only when cheaper,
+    # or when the planned pick at this base now grazes the table or a neighbour.
+    for r in res.replans:
+        assert r.reason in ("cheaper", "invalid"), r.reason
+        if r.reason == "invalid":
+            c = planned.costs
+            n = next(
+                m for m, row in enumerate(c.object_rows) if c.scene.objects[row].id == r.object_id
+            )
+            gone = {m for m in range(len(planned.costs.object_rows)) if m not in r.actions}
+            assert r.at_base is not None and r.actions[n].at_base(r.at_base, gone) is None
     assert res.grasped and len(res.grasped) == len(planned.steps)
+    assert not res.contacts
 
 
 def test_grasps_that_always_fail_leave_the_objects_and_replan_the_rest(
@@ -170,10 +180,14 @@ def test_grasps_that_always_fail_leave_the_objects_and_replan_the_rest(
     assert res.grasped == []
     assert all(s.outcome == "failed" and s.attempts == 2 for s in res.steps)
     assert len(res.attempts) == 2 * len(planned.steps)
-    # Every give-up but the last replans the objects still on the table, from where it is.
-    assert [r.reason for r in res.replans] == ["grasp failed"] * (len(planned.steps) - 1)
+    # Every give-up but the last replans the objects still on the table, from where it is
+    # (the others: the wrist camera's refined pose made the planned pick impossible).
+    failed = [r for r in res.replans if r.reason == "grasp failed"]
+    assert len(failed) == len(planned.steps) - 1
+    assert {r.reason for r in res.replans} <= {"grasp failed", "invalid", "cheaper"}
     for r in res.replans:
         assert r.optimal and r.after == pytest.approx(brute_force(r.sub.problem), abs=1e-6)
+        assert validate_plan(r.sub.problem, r.plan) == []
     assert len(res.timeline[-1].on_table) == len(planned.scene.objects)
     _check_times(res)
 

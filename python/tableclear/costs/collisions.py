@@ -196,12 +196,22 @@ def pareto_reduce(key: IntArray, time: FloatArray, hits: BoolArray) -> IntArray:
     return np.asarray(keep, dtype=np.int64)
 
 
-def settle_unreachable(obj: IntArray, hits: BoolArray, num_objects: int) -> BoolArray:
+def settle_unreachable(
+    obj: IntArray, hits: BoolArray, num_objects: int, graspable: BoolArray | None = None
+) -> BoolArray:
     """Rows that survive dropping every action blocked by an object with no action left,
-    repeated until nothing changes (such an object stays on the table for good)."""
+    repeated until nothing changes (such an object stays on the table for good).
+
+    ``graspable`` (``num_objects``,) marks objects known to have actions outside these rows
+    (when only some objects' rows are given, as on replanning one object); default none."""
     alive = np.ones(len(obj), dtype=bool)
+    known = np.zeros(num_objects, dtype=bool) if graspable is None else np.asarray(graspable)
+    if known.shape != (num_objects,):
+        raise ValueError(
+            f"graspable has shape {known.shape}; expected ({num_objects},), one per object"
+        )
     while True:
-        has = np.zeros(num_objects, dtype=bool)
+        has = known.copy()
         has[obj[alive]] = True
         doomed = alive & hits[:, ~has].any(axis=1)
         if not doomed.any():

@@ -1,11 +1,14 @@
 """Simulated execution of a plan (paper Sec. 6): drives, Ruckig picks, eye-in-hand replanning.
 
 :mod:`~tableclear.execution.motion` (base drives and arm legs as functions of time),
-:mod:`~tableclear.execution.replan` (an object's actions at a refined pose, the remaining
-problem from the current base), :mod:`~tableclear.execution.simulate` (the executor) and
+:mod:`~tableclear.execution.replan` (an object's actions and blockers at a refined pose, the
+remaining problem from the current base), :mod:`~tableclear.execution.contacts` (the executed
+legs against the true scene), :mod:`~tableclear.execution.records` (parameters and records),
+:mod:`~tableclear.execution.simulate` (the executor) and
 :mod:`~tableclear.execution.animate` (top-down GIF of an execution).
 """
 
+from tableclear.execution.contacts import ContactChecker, ExecutedLeg, pick_legs
 from tableclear.execution.motion import (
     ArmLeg,
     BaseDrive,
@@ -15,6 +18,16 @@ from tableclear.execution.motion import (
     planned_drive,
     trapezoid_distance,
 )
+from tableclear.execution.records import (
+    AttemptRecord,
+    Contact,
+    DriveRecord,
+    ExecutionParams,
+    ExecutionResult,
+    ReplanRecord,
+    Sample,
+    StepRecord,
+)
 from tableclear.execution.replan import (
     ObjectActions,
     RemainingProblem,
@@ -23,23 +36,16 @@ from tableclear.execution.replan import (
     remaining_problem,
     sequence_cost,
 )
-from tableclear.execution.simulate import (
-    AttemptRecord,
-    DriveRecord,
-    ExecutionParams,
-    ExecutionResult,
-    ReplanRecord,
-    Sample,
-    StepRecord,
-    execute,
-    match_truth,
-)
+from tableclear.execution.simulate import execute, match_truth
 
 __all__ = [
     "ArmLeg",
     "AttemptRecord",
     "BaseDrive",
+    "Contact",
+    "ContactChecker",
     "DriveRecord",
+    "ExecutedLeg",
     "ExecutionParams",
     "ExecutionResult",
     "ObjectActions",
@@ -53,6 +59,7 @@ __all__ = [
     "base_drive",
     "execute",
     "match_truth",
+    "pick_legs",
     "planned_drive",
     "refine_actions",
     "remaining_problem",

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from tableclear._io import atomic_write_bytes
-from tableclear.execution.simulate import ExecutionResult, Sample
+from tableclear.execution.records import ExecutionResult, Sample
 from tableclear.geometry import FloatArray
 from tableclear.pipeline import ScenePlan
 from tableclear.scene.library import ObjectLibrary, default_library

@@ -2,10 +2,17 @@
 
 When the wrist camera refines an object's pose, :func:`refine_actions` recomputes that
 object's actions with the cost pipeline's own reachability and pick-time model
-(:func:`tableclear.reachability.candidates.grasp_candidates`), on the plan's base poses.
-:func:`remaining_problem` then builds the sequencing problem of the objects still on the
-table, starting from the base pose the robot stands at: its ``start_nav`` is that base's row
-of the navigation matrix, so the DP plans "from here".
+(:func:`tableclear.reachability.candidates.grasp_candidates`), on the plan's base poses, and,
+when the costs were geometry-aware, with its collision and reduce stages
+(:mod:`tableclear.costs.collisions`): each pick's whole motion against the table, the base
+and the arm (exclusions) and against the other objects as the world model believes them
+(blockers), then the Pareto grasps per base pose. :func:`remaining_problem` then builds the
+sequencing problem of the objects still on the table, starting from the base pose the robot
+stands at: its ``start_nav`` is that base's row of the navigation matrix, so the DP plans
+"from here". Blockers already off the table (grasped, or false anchors) are dropped from the
+actions; an action blocked by an object that stays (a failed grasp, an unreachable object)
+can never be taken and is dropped, and so, in turn, are the actions that need an object left
+with none (:func:`~tableclear.costs.collisions.settle_unreachable`).
 
 The base poses stay those of the original cost model: a refined pose's candidates on grid
 poses that no object used before have no navigation times yet and are left out (counted in
@@ -15,17 +22,27 @@ these are rare edge-of-reach poses.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Collection, Mapping, Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from tableclear.costs.collisions import (
+    DEFAULT_MARGIN,
+    DEFAULT_RESOLUTION,
+    PickMotions,
+    check_motions,
+    pareto_reduce,
+    settle_unreachable,
+)
 from tableclear.costs.problem import CostModel
-from tableclear.geometry import FloatArray, IntArray
+from tableclear.geometry import FloatArray, IntArray, matrix_to_quat
 from tableclear.planning import Plan, Problem
 from tableclear.planning.problem import Action
-from tableclear.reachability.candidates import grasp_candidates
+from tableclear.reachability.candidates import GraspCandidates, grasp_candidates
+from tableclear.reachability.objects import ObjectObstacles, PickChecker
 from tableclear.scene.library import ObjectLibrary, default_library
+from tableclear.scene.schema import Scene, SceneObject
 
 
 @dataclass(frozen=True)
@@ -51,6 +68,12 @@ class ObjectActions:
         (A,) tray release branch of each pick, or None (as above).
     dropped
         Candidate base poses outside the cost model's base set, left out.
+    blockers
+        Per action, the problem objects that must be off the table before it (empty tuples
+        for geometry-blind costs; ``()`` means none for every action).
+
+    Actions are sorted by base and, at one base, by time; a base may have several actions
+    (the Pareto grasps: a slower one needs fewer objects gone).
     """
 
     object: int
@@ -63,6 +86,18 @@ class ObjectActions:
     q_lift: FloatArray | None = None
     tray: IntArray | None = None
     dropped: int = 0
+    blockers: tuple[tuple[int, ...], ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.blockers:
+            object.__setattr__(self, "blockers", tuple(() for _ in range(len(self.base))))
+        elif len(self.blockers) != len(self.base):
+            raise ValueError(
+                f"ObjectActions of object {self.object}: {len(self.blockers)} blocker tuples "
+                f"for {len(self.base)} actions; give one per action (or none at all)"
+            )
+        if any(self.object in b for b in self.blockers):
+            raise ValueError(f"ObjectActions of object {self.object}: an action blocks itself")
 
     def __len__(self) -> int:
         return len(self.base)
@@ -72,16 +107,21 @@ class ObjectActions:
         """Whether the arm's configurations are known (so the picks can be executed)."""
         return self.q_pre is not None
 
-    def at_base(self, k: int) -> int | None:
-        """Index of the action at base ``k``, or None when the object has none there."""
-        hit = np.flatnonzero(self.base == k)
-        return int(hit[0]) if len(hit) else None
+    def at_base(self, k: int, gone: Collection[int] | None = None) -> int | None:
+        """Index of the fastest action at base ``k`` whose blockers are all in ``gone``
+        (problem objects off the table; None: ignore blockers), or None when there is none."""
+        for i in np.flatnonzero(self.base == k):
+            if gone is None or all(m in gone for m in self.blockers[i]):
+                return int(i)
+        return None
 
 
 def actions_from_costs(costs: CostModel, n: int) -> ObjectActions:
-    """The actions of problem object ``n`` as the cost model has them (not executable)."""
+    """The actions of problem object ``n`` as the cost model has them (not executable),
+    with their blockers (``CostModel.action_blockers``)."""
     sel = np.flatnonzero(costs.action_object == n)
     obj = costs.scene.objects[costs.object_rows[n]]
+    blockers = tuple(costs.action_blockers[a] for a in sel) if costs.action_blockers else ()
     return ObjectActions(
         n,
         obj.class_name,
@@ -89,6 +129,19 @@ def actions_from_costs(costs: CostModel, n: int) -> ObjectActions:
         [costs.action_grasp[a] for a in sel],
         costs.action_time[sel].copy(),
         q_grasp=costs.action_q[sel].copy(),
+        blockers=blockers,
+    )
+
+
+def geometry_aware(costs: CostModel) -> bool:
+    """Whether the cost model checked the picks against the objects (blockers)."""
+    return bool(costs.collisions.get("objects")) and costs.robot.collision is not None
+
+
+def checker_of(costs: CostModel) -> PickChecker:
+    """A :class:`PickChecker` with the cost model's resolution."""
+    return PickChecker(
+        costs.robot, resolution=float(costs.collisions.get("resolution", DEFAULT_RESOLUTION))
     )
 
 
@@ -106,13 +159,22 @@ def refine_actions(
     class_name: str,
     T_world_object: FloatArray,
     library: ObjectLibrary | None = None,
+    world: Scene | None = None,
+    checker: PickChecker | None = None,
 ) -> ObjectActions:
     """The actions of problem object ``n`` at a new pose, on the cost model's base poses.
 
     Runs the reachability stage (IK, smooth approach, capsule checks, pick times) for every
-    grasp of ``class_name`` at ``T_world_object`` (no cache: refined poses are one-off) and
-    keeps, at each of the cost model's base poses, the fastest grasp. Those base poses have
-    already passed the room, obstacle and docking filters.
+    grasp of ``class_name`` at ``T_world_object`` (no cache: refined poses are one-off) on
+    the cost model's base poses (they have already passed the room, obstacle and docking
+    filters). For geometry-blind costs it keeps the fastest grasp at each base. For
+    geometry-aware ones it runs the cost pipeline's collision stage
+    (:func:`~tableclear.costs.collisions.check_motions`, the cost model's margin and
+    resolution) against ``world`` with object ``n`` at its new pose, drops the excluded
+    picks, keeps the Pareto grasps per base
+    (:func:`~tableclear.costs.collisions.pareto_reduce`) and drops the picks blocked by
+    objects that are not problem objects (which can never be grasped;
+    :func:`~tableclear.costs.collisions.settle_unreachable`).
 
     Parameters
     ----------
@@ -126,11 +188,18 @@ def refine_actions(
         The refined object pose in the world frame.
     library
         Object library; the shipped one by default.
+    world
+        The objects on the table as the world model believes them (ids as in the cost
+        model's scene; object ``n`` itself is replaced by the refined pose and class);
+        default: the cost model's scene.
+    checker
+        The collision checker to reuse (default: one of the cost model's resolution).
 
     Returns
     -------
     ObjectActions
-        Executable actions (possibly none, when the new pose is out of reach).
+        Executable actions (possibly none, when the new pose is out of reach), with their
+        blockers as problem object indices.
     """
     lib = library or default_library()
     grasps = lib[class_name].grasps
@@ -138,7 +207,7 @@ def refine_actions(
     cands = grasp_candidates(costs.robot, costs.scene.table, costs.grid, T_world_tcps, cache=None)
     lookup = _base_lookup(costs)
     g = costs.grid
-    best: dict[int, tuple[float, int, int]] = {}  # base -> (time, grasp, row)
+    found: list[tuple[int, float, int, int]] = []  # (base, time, grasp, row)
     dropped: set[tuple[int, int, int]] = set()
     for gi, c in enumerate(cands):
         for r, (i, j, k) in enumerate(c.index):
@@ -147,11 +216,18 @@ def refine_actions(
             if b is None:
                 dropped.add(key)
                 continue
-            t = float(c.time[r])
-            if b not in best or t < best[b][0]:
-                best[b] = (t, gi, r)
-    bases = sorted(best)
-    rows = [best[b] for b in bases]
+            found.append((b, float(c.time[r]), gi, r))
+    found.sort(key=lambda x: (x[0], x[1]))
+    blockers: list[tuple[int, ...]]
+    if geometry_aware(costs):
+        found, blockers = _collision_filter(costs, n, class_name, T_world_object, lib, world,
+                                            checker, cands, found)  # fmt: skip
+    else:
+        first = [i for i, x in enumerate(found) if i == 0 or found[i - 1][0] != x[0]]
+        found = [found[i] for i in first]
+        blockers = [() for _ in found]
+    bases = [b for b, _, _, _ in found]
+    rows = [(t, gi, r) for _, t, gi, r in found]
 
     def stack(attr: str) -> FloatArray:
         if not rows:
@@ -169,7 +245,72 @@ def refine_actions(
         q_lift=stack("q_lift"),
         tray=np.array([int(cands[gi].tray[r]) for _, gi, r in rows], dtype=np.int64),
         dropped=len(dropped),
+        blockers=tuple(blockers),
     )
+
+
+def refined_world(
+    world: Scene, obj: SceneObject, class_name: str, T_world_object: FloatArray
+) -> Scene:
+    """``world`` without its object of ``obj``'s id, and with ``obj`` at ``T_world_object`` as
+    ``class_name`` appended; the others unchanged, not re-checked (objects may touch)."""
+    T = np.asarray(T_world_object, dtype=np.float64)
+    me = obj.model_copy(
+        update={
+            "class_name": class_name,
+            "position": tuple(float(x) for x in T[:3, 3]),
+            "orientation": tuple(float(x) for x in matrix_to_quat(T[:3, :3])),
+        }
+    )
+    others = [o for o in world.objects if o.id != obj.id]
+    return world.model_copy(update={"objects": [*others, me]})
+
+
+def _collision_filter(
+    costs: CostModel,
+    n: int,
+    class_name: str,
+    T_world_object: FloatArray,
+    lib: ObjectLibrary,
+    world: Scene | None,
+    checker: PickChecker | None,
+    cands: list[GraspCandidates],
+    found: list[tuple[int, float, int, int]],
+) -> tuple[list[tuple[int, float, int, int]], list[tuple[int, ...]]]:
+    """The collision and reduce stages of the cost pipeline on one object's refined rows
+    (sorted by base, then time): survivors and their blockers (problem object indices)."""
+    if not found:
+        return [], []
+    believed = costs.scene.objects[costs.object_rows[n]]
+    scene = refined_world(world or costs.scene, believed, class_name, T_world_object)
+    me = len(scene.objects) - 1
+    problem_of = {costs.scene.objects[row].id: i for i, row in enumerate(costs.object_rows)}
+    arr = np.asarray(found, dtype=np.float64)
+    base, src, row = (arr[:, c].astype(np.int64) for c in (0, 2, 3))
+    obj = np.full(len(found), me, dtype=np.int64)
+    grasps = lib[class_name].grasps
+    motions = PickMotions.of_rows(
+        costs.robot, scene, lib, cands, [(me, gr.name) for gr in grasps], costs.bases[base],
+        obj, src, row,
+    )  # fmt: skip
+    margin = float(costs.collisions.get("margin", DEFAULT_MARGIN))
+    res = check_motions(
+        checker or checker_of(costs),
+        scene,
+        lib,
+        motions,
+        ObjectObstacles.from_scene(scene, lib, margin),
+    )
+    ok = np.flatnonzero(res.excluded == 0)
+    hits = res.hits[ok]
+    keep = ok[pareto_reduce(base[ok], arr[ok, 1], hits)]
+    graspable = np.array([o.id in problem_of for o in scene.objects])
+    alive = keep[settle_unreachable(obj[keep], res.hits[keep], len(scene.objects), graspable)]
+    blockers = [
+        tuple(sorted(problem_of[scene.objects[m].id] for m in np.flatnonzero(res.hits[i])))
+        for i in alive
+    ]
+    return [found[i] for i in alive], blockers
 
 
 @dataclass(frozen=True)
@@ -179,7 +320,8 @@ class RemainingProblem:
     Attributes
     ----------
     problem
-        The problem; its object ``i`` is ``objects[i]``, its base ``j`` is ``bases[j]``.
+        The problem; its object ``i`` is ``objects[i]``, its base ``j`` is ``bases[j]``; each
+        action's blockers are the sub-problem objects still on the table it needs gone.
     objects
         Problem object indices of the cost model, in sub-problem order.
     bases
@@ -188,6 +330,10 @@ class RemainingProblem:
         For each sub-problem action, (problem object index, index in its ObjectActions).
     at_base
         Base index the robot stands at (None: the start pose).
+    blocked
+        Objects to grasp left out because every action of theirs needs an object that stays
+        on the table (directly or through a chain): object → the objects its actions need
+        (problem object indices).
     """
 
     problem: Problem
@@ -195,6 +341,7 @@ class RemainingProblem:
     bases: IntArray
     slots: list[tuple[int, int]]
     at_base: int | None
+    blocked: dict[int, tuple[int, ...]] = field(default_factory=dict)
 
     def decode(self, plan: Plan) -> list[tuple[int, int]]:
         """The plan as (problem object index, action slot) pairs, in order."""
@@ -202,7 +349,10 @@ class RemainingProblem:
 
 
 def remaining_problem(
-    costs: CostModel, actions: Mapping[int, ObjectActions], at_base: int | None
+    costs: CostModel,
+    actions: Mapping[int, ObjectActions],
+    at_base: int | None,
+    gone: Collection[int] = (),
 ) -> RemainingProblem:
     """The problem of grasping every object in ``actions``, starting at base ``at_base``.
 
@@ -215,39 +365,70 @@ def remaining_problem(
         each needs at least one.
     at_base
         The base the robot stands at, or None for the robot's start pose.
+    gone
+        Problem objects no longer on the table (grasped, or not there at all): as blockers
+        they are dropped. Any other blocker that is not in ``actions`` stays on the table
+        for good (a failed grasp, an unreachable pose), and the actions it blocks are left
+        out; objects left with no action are reported in :attr:`RemainingProblem.blocked`.
 
     Raises
     ------
     ValueError
-        An object without actions (leave it out; it cannot be grasped).
+        An object without actions (leave it out; it cannot be grasped), or an object both
+        in ``actions`` and in ``gone``.
     """
+    off = set(gone)
     objects = sorted(actions)
     for n in objects:
         if len(actions[n]) == 0:
             raise ValueError(f"object {n} has no actions; leave it out of the remaining problem")
+        if n in off:
+            raise ValueError(f"object {n} is both to be grasped and gone; pass it in one only")
+    rows = [(n, s) for n in objects for s in range(len(actions[n]))]
+    num = max([len(costs.object_rows), *(n + 1 for n in objects)])
+    hits = np.zeros((len(rows), num), dtype=bool)
+    for r, (n, s) in enumerate(rows):
+        for m in actions[n].blockers[s]:
+            if m not in off:
+                hits[r, m] = True
+    obj = np.asarray([n for n, _ in rows], dtype=np.int64)
+    alive = settle_unreachable(obj, hits, num)
+    live = sorted({int(n) for n in obj[alive]})
+    blocked = {
+        n: tuple(int(m) for m in np.flatnonzero(hits[obj == n].any(axis=0)))
+        for n in objects
+        if n not in live
+    }
+    sub_object = {n: i for i, n in enumerate(live)}
+    kept = [rows[r] for r in np.flatnonzero(alive)]
     used = (
-        np.unique(np.concatenate([actions[n].base for n in objects]))
-        if objects
+        np.unique([int(actions[n].base[s]) for n, s in kept]).astype(np.int64)
+        if kept
         else np.zeros(0, dtype=np.int64)
     )
     sub_of = {int(b): i for i, b in enumerate(used)}
     start = costs.start_nav if at_base is None else costs.nav[at_base]
     acts: list[Action] = []
-    slots: list[tuple[int, int]] = []
-    for i, n in enumerate(objects):
+    for n, s in kept:
         a = actions[n]
-        for s in range(len(a)):
-            acts.append(Action(i, sub_of[int(a.base[s])], float(a.time[s]), {"grasp": a.grasp[s]}))
-            slots.append((n, s))
+        acts.append(
+            Action(
+                sub_object[n],
+                sub_of[int(a.base[s])],
+                float(a.time[s]),
+                {"grasp": a.grasp[s]},
+                tuple(sorted(sub_object[m] for m in a.blockers[s] if m not in off)),
+            )
+        )
     problem = Problem(
-        len(objects),
+        len(live),
         len(used),
         np.ascontiguousarray(start[used]),
         np.ascontiguousarray(costs.nav[np.ix_(used, used)]),
         acts,
         source="remaining objects",
     )
-    return RemainingProblem(problem, objects, used.astype(np.int64), slots, at_base)
+    return RemainingProblem(problem, live, used, kept, at_base, blocked)
 
 
 def sequence_cost(
@@ -255,13 +436,20 @@ def sequence_cost(
     actions: Mapping[int, ObjectActions],
     sequence: Sequence[tuple[int, int]],
     at_base: int | None,
+    gone: Collection[int] = (),
 ) -> float:
-    """Navigation plus pick time of ``sequence`` ((object, slot) pairs) from ``at_base``."""
+    """Navigation plus pick time of ``sequence`` ((object, slot) pairs) from ``at_base``;
+    infinite when an action comes before one of its blockers is off the table (in ``gone``,
+    problem objects already off it, or grasped earlier in the sequence)."""
     total = 0.0
     at = at_base
+    off = set(gone)
     for n, s in sequence:
+        if any(m not in off for m in actions[n].blockers[s]):
+            return float("inf")
         k = int(actions[n].base[s])
         total += float(costs.start_nav[k] if at is None else costs.nav[at, k])
         total += float(actions[n].time[s])
         at = k
+        off.add(n)
     return total

@@ -28,7 +28,6 @@ changing one parameter leaves the other draws unchanged.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -37,12 +36,27 @@ from scipy.optimize import linear_sum_assignment
 from tableclear.costs.grasp import GraspTimer
 from tableclear.costs.navigation import NavWorld
 from tableclear.costs.problem import CostModel
+from tableclear.execution.contacts import MODES, ContactChecker, pick_legs
 from tableclear.execution.motion import ArmLeg, BaseDrive, arm_leg, planned_drive
+from tableclear.execution.records import (
+    TIME_TOL,
+    AttemptRecord,
+    Contact,
+    DriveRecord,
+    ExecutionParams,
+    ExecutionResult,
+    ReplanRecord,
+    Sample,
+    StepRecord,
+)
 from tableclear.execution.replan import (
     ObjectActions,
     RemainingProblem,
     actions_from_costs,
+    checker_of,
+    geometry_aware,
     refine_actions,
+    refined_world,
     remaining_problem,
     sequence_cost,
 )
@@ -52,305 +66,6 @@ from tableclear.planning import Plan, solve
 from tableclear.robot.kinematics import ArmKinematics
 from tableclear.scene.library import ObjectLibrary, default_library
 from tableclear.scene.schema import Scene
-
-TIME_TOL = 1e-6
-"""Slack (s) when comparing modelled and executed times that should be equal."""
-
-
-@dataclass(frozen=True)
-class ExecutionParams:
-    """Parameters of the simulated execution (all randomness from ``seed``).
-
-    Parameters
-    ----------
-    seed
-        Seed of every random draw.
-    speed_sigma, speed_clip
-        Speed factor of each drive and pick: ``1 + N(0, speed_sigma)`` clipped to
-        ``±speed_clip · speed_sigma``; 0 executes at exactly the modelled speeds.
-    wrist_position_sigma, wrist_yaw_sigma_deg
-        Wrist-camera pose error per axis (m) and yaw error (deg). The external cameras'
-        anchors are off by ~5-10 mm (``docs/worldmodel.md``); a close-up view is better.
-    wrist_gate
-        Largest distance (m) from the world model's estimate at which the wrist camera finds
-        the object.
-    look_time
-        Time (s) of one wrist-camera look (not part of the planned cost).
-    grasp_failure_prob
-        Probability that a grasp attempt fails.
-    max_attempts
-        Attempts per object before it is given up (left on the table).
-    slip_sigma
-        Displacement (m, per axis) of an object by a failed grasp.
-    replan_threshold
-        Replan when the DP from the current base beats the rest of the plan by more than
-        this (s); a changed action that is still possible is otherwise kept.
-    sample_dt
-        Time step (s) of the recorded timeline (for the animation).
-    """
-
-    seed: int = 0
-    speed_sigma: float = 0.03
-    speed_clip: float = 3.0
-    wrist_position_sigma: float = 0.002
-    wrist_yaw_sigma_deg: float = 1.0
-    wrist_gate: float = 0.10
-    look_time: float = 0.5
-    grasp_failure_prob: float = 0.1
-    max_attempts: int = 3
-    slip_sigma: float = 0.005
-    replan_threshold: float = 0.1
-    sample_dt: float = 0.1
-
-    def __post_init__(self) -> None:
-        if not 0 <= self.grasp_failure_prob <= 1:
-            raise ValueError(f"grasp_failure_prob must be in [0, 1], got {self.grasp_failure_prob}")
-        if self.max_attempts < 1:
-            raise ValueError(f"max_attempts must be >= 1, got {self.max_attempts}")
-        if not 0 <= self.speed_sigma * self.speed_clip < 1:
-            raise ValueError("speed_sigma * speed_clip must be in [0, 1)")
-        if self.sample_dt <= 0:
-            raise ValueError(f"sample_dt must be > 0, got {self.sample_dt}")
-
-    @property
-    def max_relative_deviation(self) -> float:
-        """Largest relative difference of an executed motion time from the modelled one."""
-        m = self.speed_sigma * self.speed_clip
-        return m / (1.0 - m)
-
-
-@dataclass(frozen=True)
-class DriveRecord:
-    """One drive of the base: planned (modelled) against executed time.
-
-    ``via`` lists the base poses passed on the way (a chain of the closed navigation
-    matrix); ``factor`` is the speed factor.
-    """
-
-    start: float
-    origin: int | None
-    target: int
-    via: list[int]
-    planned: float
-    executed: float
-    factor: float
-    path: list[tuple[float, float]]
-
-
-@dataclass(frozen=True)
-class AttemptRecord:
-    """One grasp attempt: the modelled and executed durations, and whether it held.
-
-    ``expected`` is the attempt's legs at the nominal speed (Ruckig) plus the gripper times;
-    for a successful pick it is the cost model's pick time.
-    """
-
-    start: float
-    base: int
-    grasp: str
-    expected: float
-    executed: float
-    factor: float
-    success: bool
-
-
-@dataclass(frozen=True)
-class ReplanRecord:
-    """One replan: why, the cost of the rest of the old plan and of the new one.
-
-    Attributes
-    ----------
-    reason
-        ``invalid`` (the planned action is impossible at the refined pose), ``cheaper``,
-        ``not found`` (false anchor), ``unreachable`` (refined pose out of reach) or
-        ``grasp failed``.
-    before, after
-        Cost of the rest of the old plan (inf when invalid) and of the new plan, s.
-    sub
-        The remaining problem the DP solved.
-    sequence
-        The new plan, as (problem object index, action slot) pairs.
-    """
-
-    time: float
-    object_id: str
-    reason: str
-    at_base: int | None
-    before: float
-    after: float
-    optimal: bool
-    remaining: list[str]
-    sub: RemainingProblem
-    sequence: list[tuple[int, int]]
-    actions: dict[int, ObjectActions]
-
-
-@dataclass
-class StepRecord:
-    """What happened to one object of the plan.
-
-    ``planned_nav`` and ``planned_pick`` are the costs in the plan in force when the robot
-    set off for it; ``expected_pick`` is the modelled pick time at the wrist camera's pose
-    (what the arm executed); ``refine_shift`` is the distance (m) between the world model's
-    estimate and the wrist camera's.
-    """
-
-    object_id: str
-    true_id: str | None
-    class_name: str
-    outcome: str = "pending"
-    base: int | None = None
-    grasp: str = ""
-    planned_nav: float = 0.0
-    planned_pick: float = 0.0
-    expected_pick: float = 0.0
-    executed_nav: float = 0.0
-    executed_pick: float = 0.0
-    failed_time: float = 0.0
-    look_time: float = 0.0
-    attempts: int = 0
-    refine_shift: float = float("nan")
-    end: float = 0.0
-
-
-@dataclass(frozen=True)
-class Sample:
-    """The state at one time of the timeline, for drawing.
-
-    ``tcp`` is the gripper's (x, y) in the world, ``carried`` the true id of the object in
-    the gripper, ``on_table`` the true objects still on the table with their (x, y, yaw).
-    """
-
-    t: float
-    base: tuple[float, float, float]
-    tcp: tuple[float, float]
-    carried: str | None
-    on_table: dict[str, tuple[float, float, float]]
-    label: str
-
-
-@dataclass
-class ExecutionResult:
-    """Everything the execution did, in order.
-
-    Attributes
-    ----------
-    steps
-        One record per object of the world model, in the order they were dealt with.
-    drives, attempts, replans
-        Every drive, grasp attempt and replan.
-    log
-        Human-readable events with their times.
-    timeline
-        Sampled states for the animation.
-    planned_cost
-        Cost of the original plan, s.
-    total_time
-        Executed time from start to the last object, s.
-    missed
-        True objects the world model had no anchor for (never planned).
-    """
-
-    steps: list[StepRecord]
-    drives: list[DriveRecord]
-    attempts: list[AttemptRecord]
-    replans: list[ReplanRecord]
-    log: list[tuple[float, str]]
-    timeline: list[Sample]
-    planned_cost: float
-    total_time: float
-    missed: list[str]
-    params: ExecutionParams
-
-    @property
-    def grasped(self) -> list[str]:
-        """World-model ids of the objects put on the tray, in order."""
-        return [s.object_id for s in self.steps if s.outcome == "grasped"]
-
-    @property
-    def modelled_time(self) -> float:
-        """What the executed motions take at the modelled speeds (drives + picks + looks), s."""
-        return (
-            sum(d.planned for d in self.drives)
-            + sum(a.expected for a in self.attempts)
-            + sum(s.look_time for s in self.steps)
-        )
-
-    def to_json(self) -> dict[str, Any]:
-        """A JSON summary: steps, drives, attempts, replans and totals."""
-
-        def num(x: float) -> float | None:
-            return float(x) if np.isfinite(x) else None
-
-        return {
-            "params": {k: getattr(self.params, k) for k in self.params.__dataclass_fields__},
-            "planned_cost": self.planned_cost,
-            "total_time": self.total_time,
-            "modelled_time": self.modelled_time,
-            "max_relative_deviation": self.params.max_relative_deviation,
-            "grasped": self.grasped,
-            "left_on_table": [s.object_id for s in self.steps if s.outcome != "grasped"],
-            "missed_by_world_model": self.missed,
-            "steps": [
-                {
-                    "object_id": s.object_id,
-                    "true_id": s.true_id,
-                    "class": s.class_name,
-                    "outcome": s.outcome,
-                    "base": s.base,
-                    "grasp": s.grasp,
-                    "planned_nav": s.planned_nav,
-                    "planned_pick": s.planned_pick,
-                    "expected_pick": s.expected_pick,
-                    "executed_nav": s.executed_nav,
-                    "executed_pick": s.executed_pick,
-                    "failed_time": s.failed_time,
-                    "look_time": s.look_time,
-                    "attempts": s.attempts,
-                    "refine_shift": num(s.refine_shift),
-                    "end": s.end,
-                }
-                for s in self.steps
-            ],
-            "drives": [
-                {
-                    "start": d.start,
-                    "origin": d.origin,
-                    "target": d.target,
-                    "via": d.via,
-                    "planned": d.planned,
-                    "executed": d.executed,
-                    "factor": d.factor,
-                }
-                for d in self.drives
-            ],
-            "attempts": [
-                {
-                    "start": a.start,
-                    "base": a.base,
-                    "grasp": a.grasp,
-                    "expected": a.expected,
-                    "executed": a.executed,
-                    "factor": a.factor,
-                    "success": a.success,
-                }
-                for a in self.attempts
-            ],
-            "replans": [
-                {
-                    "time": r.time,
-                    "object_id": r.object_id,
-                    "reason": r.reason,
-                    "at_base": r.at_base,
-                    "before": num(r.before),
-                    "after": r.after,
-                    "optimal": r.optimal,
-                    "remaining": r.remaining,
-                }
-                for r in self.replans
-            ],
-            "log": [[t, msg] for t, msg in self.log],
-        }
 
 
 def match_truth(believed: Scene, truth: Scene, gate: float) -> dict[str, str]:
@@ -401,6 +116,16 @@ class _Executor:
             for o in truth.objects
         }
         self.true_class = {o.id: o.class_name for o in truth.objects}
+        self.true_rot = {o.id: o.T_world_object[:3, :3] for o in truth.objects}
+        self.contact_checker = ContactChecker(self.robot, truth.table, self.lib)
+        self.checker = checker_of(self.costs) if geometry_aware(self.costs) else None
+        # What the world model believes: problem objects off the table, refined poses.
+        self.gone: set[int] = set()
+        self.believed = sp.scene
+        c = self.costs
+        self._problem_of = {c.scene.objects[r].id: n for n, r in enumerate(c.object_rows)}
+        self.steps: dict[int, StepRecord] = {}
+        self.order: list[int] = []
         self.truth_of = match_truth(sp.scene, truth, params.wrist_gate)
         self.carried: str | None = None
         self.drives: list[DriveRecord] = []
@@ -581,6 +306,28 @@ class _Executor:
             legs += [float(g.open_time), arm_leg(rob, lift, home, f)]
         return legs
 
+    def _leave(self, actions: dict[int, ObjectActions], n: int, outcome: str, why: str) -> None:
+        """Object ``n`` stays on the table for good: ``outcome`` with reason ``why``."""
+        st = self.steps[n]
+        st.outcome, st.reason, st.end = outcome, why, self.clock
+        self.order.append(n)
+        actions.pop(n, None)
+        self._say(f"{st.object_id} stays on the table ({outcome}): {why}")
+
+    def _names(self, objs: Any) -> str:
+        return ", ".join(self._id(int(m)) for m in objs)
+
+    def _leave_unplanned(
+        self, actions: dict[int, ObjectActions], sub: RemainingProblem, plan: Plan
+    ) -> None:
+        """The objects a (re)plan cannot clear: blocked by objects that stay, or in a cycle."""
+        for n, need in sub.blocked.items():
+            why = f"every action needs one of {self._names(need)} off the table first"
+            self._leave(actions, n, "blocked", why)
+        for left in plan.left:
+            n = sub.objects[int(str(left["object"]))]
+            self._leave(actions, n, "left", str(left["reason"]))
+
     def _replan(
         self,
         actions: dict[int, ObjectActions],
@@ -593,7 +340,7 @@ class _Executor:
         if not actions:
             return []
         if solved is None:
-            sub = remaining_problem(self.costs, actions, self.at)
+            sub = remaining_problem(self.costs, actions, self.at, self.gone)
             solved = (sub, solve(sub.problem, method="dp"))
         sub, plan = solved
         seq = sub.decode(plan)
@@ -610,6 +357,7 @@ class _Executor:
                 sub,
                 seq,
                 dict(actions),
+                plan,
             )
         )
         old = "inf" if not np.isfinite(before) else f"{before:.2f} s"
@@ -617,7 +365,49 @@ class _Executor:
             f"replan ({reason}, {self._id(n)}): rest of the plan {old} -> {plan.cost:.2f} s, "
             f"new order {', '.join(self._id(m) for m, _ in seq)}"
         )
+        self._leave_unplanned(actions, sub, plan)
         return seq
+
+    def _refine(self, n: int, cls: str, T: FloatArray) -> ObjectActions:
+        """Object ``n``'s actions at its refined pose; the world model takes the pose."""
+        world = self.believed.model_copy(
+            update={
+                "objects": [
+                    o for o in self.believed.objects if self._problem_of.get(o.id) not in self.gone
+                ]
+            }
+        )
+        new = refine_actions(self.costs, n, cls, T, self.lib, world, self.checker)
+        obj = self.costs.scene.objects[self.costs.object_rows[n]]
+        self.believed = refined_world(self.believed, obj, cls, T)
+        return new
+
+    def _contacts(
+        self, n: int, a: ObjectActions, s: int, legs: list[ArmLeg | float], ok: bool, t0: float
+    ) -> list[Contact]:
+        """Contacts of an attempt's legs with the true objects on the table (but its own)."""
+        st = self.steps[n]
+        objects = []
+        for tid, (x, y, z, _) in self.true_pose.items():
+            if tid == st.true_id:
+                continue
+            T = np.eye(4)
+            T[:3, :3], T[:3, 3] = self.true_rot[tid], (x, y, z)
+            objects.append((tid, self.true_class[tid], T))
+        g = next(g for g in self.lib[a.class_name].grasps if g.name == a.grasp[s])
+        executed = pick_legs(legs, ok, t0)
+        found = self.contact_checker.check(
+            self.pose, executed, objects, (a.class_name, g.T_object_tcp)
+        )
+        out = []
+        for i, touched in found:
+            leg = executed[i]
+            out.append(
+                Contact(
+                    leg.start, st.object_id, st.attempts + 1, leg.name, MODES[leg.mode], touched
+                )
+            )
+        return out
 
     # -- the run ---------------------------------------------------------------------------
     def run(self) -> ExecutionResult:
@@ -630,11 +420,13 @@ class _Executor:
             sel = np.flatnonzero(c.action_object == n)
             slot_of.update({int(g): s for s, g in enumerate(sel)})
         queue = [(st.object, slot_of[st.action]) for st in self.sp.plan.sequence]
-        steps: dict[int, StepRecord] = {}
+        steps = self.steps
         for n in range(len(c.object_rows)):
             o = c.scene.objects[c.object_rows[n]]
             steps[n] = StepRecord(o.id, self.truth_of.get(o.id), o.class_name)
-        order: list[int] = []
+        for left in self.sp.plan.left:
+            self._leave(actions, int(str(left["object"])), "left", str(left["reason"]))
+        order = self.order
         looked: dict[int, int] = {}
         tries: dict[int, int] = {}
         plan_pick: dict[int, float] = {}
@@ -648,6 +440,10 @@ class _Executor:
             a = actions[n]
             k = int(a.base[s])
             st = steps[n]
+            if any(m not in self.gone for m in a.blockers[s]):
+                # Never take an action before its blockers are off the table.
+                queue = self._replan(actions, "blocked", n, float("inf"))
+                continue
             if k != self.at:
                 plan_pick[n] = float(a.time[s])
                 d = self._drive(k)
@@ -668,36 +464,36 @@ class _Executor:
                     st.outcome = "not found"
                     order.append(n)
                     actions.pop(n)
+                    self.gone.add(n)
                     queue = self._replan(actions, "not found", n, float("inf"))
                     continue
-                new = refine_actions(c, n, cls, T, self.lib)
+                new = self._refine(n, cls, T)
                 self._say(
                     f"wrist camera on {st.object_id}: {st.refine_shift * 1000:.1f} mm off, "
                     f"{len(new)} actions (were {len(a)})"
                     + (f", {new.dropped} off the plan's base poses left out" if new.dropped else "")
                 )
                 if len(new) == 0:
-                    st.outcome = "unreachable"
-                    order.append(n)
-                    actions.pop(n)
+                    self._leave(actions, n, "unreachable", "no action at the refined pose")
                     queue = self._replan(actions, "unreachable", n, float("inf"))
                     continue
                 actions[n] = new
-                here = new.at_base(k)
+                here = new.at_base(k, self.gone)
                 rest = queue[1:]
                 before = (
-                    float(new.time[here]) + sequence_cost(c, actions, rest, k)
+                    float(new.time[here]) + sequence_cost(c, actions, rest, k, self.gone | {n})
                     if here is not None
                     else float("inf")
                 )
-                if here is None:
+                if not np.isfinite(before):
                     queue = self._replan(actions, "invalid", n, before)
                     continue
-                sub = remaining_problem(c, actions, self.at)
+                sub = remaining_problem(c, actions, self.at, self.gone)
                 best = solve(sub.problem, method="dp")
                 if best.cost < before - p.replan_threshold:
                     queue = self._replan(actions, "cheaper", n, before, (sub, best))
                     continue
+                assert here is not None
                 queue[0] = (n, here)
                 s, a = here, new
             # Pick.
@@ -706,6 +502,7 @@ class _Executor:
             tid = st.true_id
             legs = self._pick_legs(a, s, f, ok)
             t_start = self.clock
+            contacts = self._contacts(n, a, s, legs, ok, t_start)
             if ok:
                 # The object rides in the gripper from the close onwards.
                 spent = self._arm(legs[:3], "pick")
@@ -724,7 +521,16 @@ class _Executor:
                     f"note: Ruckig's pick time {nominal:.3f} s differs from the cost model's "
                     f"{a.time[s]:.3f} s"
                 )
-            self.attempts.append(AttemptRecord(t_start, k, a.grasp[s], nominal, spent, f, ok))
+            blockers = tuple(self._id(m) for m in a.blockers[s])
+            self.attempts.append(
+                AttemptRecord(
+                    t_start, k, a.grasp[s], nominal, spent, f, ok, st.object_id, blockers,
+                    tuple(contacts),
+                )
+            )  # fmt: skip
+            st.contacts += contacts
+            for ct in contacts:
+                self._say(f"{ct.describe()}, at {ct.time:.2f} s")
             st.attempts = tries[n]
             if ok:
                 st.outcome = "grasped"
@@ -735,6 +541,7 @@ class _Executor:
                 st.end = self.clock
                 order.append(n)
                 actions.pop(n)
+                self.gone.add(n)
                 queue.pop(0)
                 self._say(
                     f"grasped {st.object_id} ({a.grasp[s]}): modelled {a.time[s]:.2f} s, "

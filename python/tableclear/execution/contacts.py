@@ -1,0 +1,193 @@
+"""Contacts of the executed arm with the true scene.
+
+The executor's arm legs are Ruckig trajectories with phase synchronisation: each follows the
+straight joint line from its start to its end configuration, exactly the motion
+:meth:`tableclear.reachability.objects.PickChecker.check_segments` sweeps. The planner
+checked its picks against the objects *as the world model believed them*, grown by a margin;
+:class:`ContactChecker` checks the legs the robot really executed against the *true* objects
+(the ground truth with slips applied) at margin 0 by default, so that a reported contact is a
+contact of the shapes (up to the checker's conservative bounds, see
+:mod:`tableclear.reachability.objects`).
+
+Per pick attempt the legs are (:data:`PICK_LEGS`, :data:`FAILED_LEGS`): home → pre-grasp and
+pre-grasp → grasp with the gripper open, grasp → lift closed, lift → tray carrying the object
+(a successful grasp) and tray → home open; a failed grasp goes lift → home open instead. As in
+the planner's model the object being picked is not checked on its own attempt (the gripper
+is meant to reach around it). The table is checked as a fixed obstacle, and so are the mobile
+base and the arm itself: such a hit stops the checker on a leg, so the leg is split in halves
+(down to 1/2^``max_split`` of its length) to find the object contacts on the rest of it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from tableclear.costs.collisions import DEFAULT_RESOLUTION
+from tableclear.execution.motion import ArmLeg
+from tableclear.geometry import FloatArray, planar_matrix
+from tableclear.reachability.objects import (
+    EXCLUDED_REASONS,
+    ObjectObstacles,
+    PickChecker,
+    grasp_width,
+    payload_box,
+    table_box,
+)
+from tableclear.robot.model import RobotModel
+from tableclear.scene.library import ObjectLibrary
+from tableclear.scene.schema import Table
+
+MODES = {0: "open", 1: "closed", 2: "carrying"}
+"""Gripper state of each leg mode of :meth:`PickChecker.check_segments`."""
+PICK_LEGS = (
+    ("home → pre-grasp", 0),
+    ("pre-grasp → grasp", 0),
+    ("grasp → lift", 1),
+    ("lift → tray", 2),
+    ("tray → home", 0),
+)
+"""The legs of a successful pick and their modes."""
+FAILED_LEGS = (
+    ("home → pre-grasp", 0),
+    ("pre-grasp → grasp", 0),
+    ("grasp → lift", 1),
+    ("lift → home", 0),
+)
+"""The legs of a failed attempt (the gripper closed on nothing) and their modes."""
+TABLE = "table"
+"""What :attr:`Contact.touched` says for the table."""
+
+
+@dataclass(frozen=True)
+class ExecutedLeg:
+    """One straight joint leg as executed: name, start and end configuration, mode, start time."""
+
+    name: str
+    q0: FloatArray
+    q1: FloatArray
+    mode: int
+    start: float
+
+
+def pick_legs(legs: Sequence[ArmLeg | float], success: bool, start: float) -> list[ExecutedLeg]:
+    """The arm legs of one attempt (the executor's list of Ruckig legs and gripper waits)
+    with their names, modes and start times (the attempt starting at ``start``)."""
+    spec = PICK_LEGS if success else FAILED_LEGS
+    moves = [x for x in legs if not isinstance(x, float)]
+    if len(moves) != len(spec):
+        raise ValueError(
+            f"a {'successful' if success else 'failed'} attempt has {len(spec)} arm legs, "
+            f"got {len(moves)}"
+        )
+    out: list[ExecutedLeg] = []
+    t = start
+    it = iter(spec)
+    for x in legs:
+        if isinstance(x, float):
+            t += x
+            continue
+        name, mode = next(it)
+        out.append(ExecutedLeg(name, np.asarray(x.q0), np.asarray(x.q1), mode, t))
+        t += x.duration
+    return out
+
+
+class ContactChecker:
+    """Checks executed legs against true objects, the table, the base and the arm itself.
+
+    Parameters
+    ----------
+    robot
+        The robot (with a collision model).
+    table
+        The true table (a solid block down to the floor, :func:`table_box`).
+    library
+        Object classes of the true objects.
+    resolution
+        The checker's motion resolution, m.
+    margin
+        Growth of every true object, m; 0 reports contacts of the shapes.
+    max_split
+        How often a leg hit by the table, the base or the arm is halved to check the rest.
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        table: Table,
+        library: ObjectLibrary,
+        resolution: float = DEFAULT_RESOLUTION,
+        margin: float = 0.0,
+        max_split: int = 6,
+    ) -> None:
+        if not (np.isfinite(margin) and margin >= 0):
+            raise ValueError(f"contact margin must be a finite length >= 0 in m, got {margin!r}")
+        self.checker = PickChecker(robot, resolution=resolution)
+        self.robot = robot
+        self.table = table_box(table)
+        self.library = library
+        self.margin = float(margin)
+        self.max_split = int(max_split)
+
+    def check(
+        self,
+        base_pose: FloatArray,
+        legs: Sequence[ExecutedLeg],
+        objects: Sequence[tuple[str, str, FloatArray]],
+        grasp: tuple[str, FloatArray] | None,
+    ) -> list[tuple[int, str]]:
+        """What each leg touched: ``(leg index, touched)`` pairs in leg order, each once.
+
+        Parameters
+        ----------
+        base_pose
+            (x, y, yaw) of the mobile base during the legs.
+        legs
+            The executed legs.
+        objects
+            The true objects to check, ``(true id, class, T_world_object)`` (leave out the
+            object being picked).
+        grasp
+            ``(class, T_object_tcp)`` of the object in the gripper on closed and carrying
+            legs (finger width and payload box); None when no leg needs it.
+        """
+        if not legs:
+            return []
+        lib = self.library
+        obstacles = ObjectObstacles.of([(T, lib[c]) for _, c, T in objects], self.margin)
+        ids = [i for i, _, _ in objects]
+        width = 0.0
+        payload = None
+        if grasp is not None:
+            cls = lib[grasp[0]]
+            width = grasp_width(cls, grasp[1], lib.gripper_stroke)
+            payload = payload_box(cls, grasp[1], self.robot.T_flange_tcp)
+        x, y, yaw = (float(v) for v in base_pose)
+        T_world_arm = planar_matrix(x, y, yaw) @ self.robot.T_base_arm
+        found: list[set[str]] = [set() for _ in legs]
+        pending = [(i, np.asarray(g.q0), np.asarray(g.q1), 0) for i, g in enumerate(legs)]
+        while pending:
+            res = self.checker.check_segments(
+                T_world_arm,
+                np.stack([np.stack([q0, q1]) for _, q0, q1, _ in pending]),
+                [legs[i].mode for i, _, _, _ in pending],
+                obstacles,
+                grasp_width=width,
+                payload=payload,
+                fixed=[self.table],
+            )
+            nxt = []
+            for (i, q0, q1, depth), code, hits in zip(pending, res.excluded, res.hits, strict=True):
+                found[i].update(ids[m] for m in np.flatnonzero(hits))
+                if code == 0:
+                    continue
+                found[i].add(TABLE if int(code) == 1 else EXCLUDED_REASONS[int(code)])
+                if depth < self.max_split and np.abs(q1 - q0).max() > 0:
+                    mid = (q0 + q1) / 2
+                    nxt += [(i, q0, mid, depth + 1), (i, mid, q1, depth + 1)]
+            pending = nxt
+        order = dict.fromkeys([TABLE, EXCLUDED_REASONS[2], EXCLUDED_REASONS[3], *ids])
+        return [(i, t) for i, f in enumerate(found) for t in order if t in f]

@@ -1,0 +1,388 @@
+"""The records of a simulated execution: its parameters, what happened, and its JSON form.
+
+:class:`ExecutionParams` sets up a run of :func:`tableclear.execution.execute`; the run
+returns an :class:`ExecutionResult` of :class:`StepRecord` (per object), :class:`DriveRecord`,
+:class:`AttemptRecord` (per grasp attempt, with the contacts its legs made with the true
+objects, :class:`~tableclear.execution.contacts.Contact`), :class:`ReplanRecord` and a
+:class:`Sample` timeline.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from tableclear.execution.replan import ObjectActions, RemainingProblem
+from tableclear.planning import Plan
+
+TIME_TOL = 1e-6
+"""Slack (s) when comparing modelled and executed times that should be equal."""
+
+
+@dataclass(frozen=True)
+class ExecutionParams:
+    """Parameters of the simulated execution (all randomness from ``seed``).
+
+    Parameters
+    ----------
+    seed
+        Seed of every random draw.
+    speed_sigma, speed_clip
+        Speed factor of each drive and pick: ``1 + N(0, speed_sigma)`` clipped to
+        ``±speed_clip · speed_sigma``; 0 executes at exactly the modelled speeds.
+    wrist_position_sigma, wrist_yaw_sigma_deg
+        Wrist-camera pose error per axis (m) and yaw error (deg). The external cameras'
+        anchors are off by ~5-10 mm (``docs/worldmodel.md``); a close-up view is better.
+    wrist_gate
+        Largest distance (m) from the world model's estimate at which the wrist camera finds
+        the object.
+    look_time
+        Time (s) of one wrist-camera look (not part of the planned cost).
+    grasp_failure_prob
+        Probability that a grasp attempt fails.
+    max_attempts
+        Attempts per object before it is given up (left on the table).
+    slip_sigma
+        Displacement (m, per axis) of an object by a failed grasp.
+    replan_threshold
+        Replan when the DP from the current base beats the rest of the plan by more than
+        this (s); a changed action that is still possible is otherwise kept.
+    sample_dt
+        Time step (s) of the recorded timeline (for the animation).
+    """
+
+    seed: int = 0
+    speed_sigma: float = 0.03
+    speed_clip: float = 3.0
+    wrist_position_sigma: float = 0.002
+    wrist_yaw_sigma_deg: float = 1.0
+    wrist_gate: float = 0.10
+    look_time: float = 0.5
+    grasp_failure_prob: float = 0.1
+    max_attempts: int = 3
+    slip_sigma: float = 0.005
+    replan_threshold: float = 0.1
+    sample_dt: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.grasp_failure_prob <= 1:
+            raise ValueError(f"grasp_failure_prob must be in [0, 1], got {self.grasp_failure_prob}")
+        if self.max_attempts < 1:
+            raise ValueError(f"max_attempts must be >= 1, got {self.max_attempts}")
+        if not 0 <= self.speed_sigma * self.speed_clip < 1:
+            raise ValueError("speed_sigma * speed_clip must be in [0, 1)")
+        if self.sample_dt <= 0:
+            raise ValueError(f"sample_dt must be > 0, got {self.sample_dt}")
+
+    @property
+    def max_relative_deviation(self) -> float:
+        """Largest relative difference of an executed motion time from the modelled one."""
+        m = self.speed_sigma * self.speed_clip
+        return m / (1.0 - m)
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A contact of the executed robot with the true scene during one arm leg.
+
+    Attributes
+    ----------
+    time
+        Start of the leg, s.
+    object_id
+        World-model id of the object being picked.
+    attempt
+        Attempt number of that object (1 for the first).
+    leg
+        The leg, e.g. ``"pre-grasp → grasp"``.
+    mode
+        ``"open"``, ``"closed"`` or ``"carrying"``: the gripper's state on the leg.
+    touched
+        True id of the object touched, or ``"table"``, ``"mobile base"``, ``"self-collision"``.
+    """
+
+    time: float
+    object_id: str
+    attempt: int
+    leg: str
+    mode: str
+    touched: str
+
+    def to_json(self) -> dict[str, Any]:
+        """The contact as a JSON object."""
+        return {
+            "time": self.time,
+            "object_id": self.object_id,
+            "attempt": self.attempt,
+            "leg": self.leg,
+            "mode": self.mode,
+            "touched": self.touched,
+        }
+
+    def describe(self) -> str:
+        """One line for the log."""
+        return f"contact with {self.touched} on {self.leg} ({self.mode}) picking {self.object_id}"
+
+
+@dataclass(frozen=True)
+class DriveRecord:
+    """One drive of the base: planned (modelled) against executed time.
+
+    ``via`` lists the base poses passed on the way (a chain of the closed navigation
+    matrix); ``factor`` is the speed factor.
+    """
+
+    start: float
+    origin: int | None
+    target: int
+    via: list[int]
+    planned: float
+    executed: float
+    factor: float
+    path: list[tuple[float, float]]
+
+
+@dataclass(frozen=True)
+class AttemptRecord:
+    """One grasp attempt: the modelled and executed durations, and whether it held.
+
+    ``expected`` is the attempt's legs at the nominal speed (Ruckig) plus the gripper times;
+    for a successful pick it is the cost model's pick time. ``blockers`` are the world-model
+    ids of the objects the action needed gone first; ``contacts`` what its executed legs
+    touched in the true scene.
+    """
+
+    start: float
+    base: int
+    grasp: str
+    expected: float
+    executed: float
+    factor: float
+    success: bool
+    object_id: str = ""
+    blockers: tuple[str, ...] = ()
+    contacts: tuple[Contact, ...] = ()
+
+
+@dataclass(frozen=True)
+class ReplanRecord:
+    """One replan: why, the cost of the rest of the old plan and of the new one.
+
+    Attributes
+    ----------
+    reason
+        ``invalid`` (the planned action is impossible at the refined pose), ``cheaper``,
+        ``not found`` (false anchor), ``unreachable`` (refined pose out of reach) or
+        ``grasp failed``.
+    before, after
+        Cost of the rest of the old plan (inf when invalid) and of the new plan, s.
+    sub
+        The remaining problem the DP solved.
+    sequence
+        The new plan, as (problem object index, action slot) pairs.
+    plan
+        The DP's plan of ``sub.problem`` (check it with
+        :func:`tableclear.planning.validate_plan`).
+    actions
+        The actions of every remaining object the replan used.
+    """
+
+    time: float
+    object_id: str
+    reason: str
+    at_base: int | None
+    before: float
+    after: float
+    optimal: bool
+    remaining: list[str]
+    sub: RemainingProblem
+    sequence: list[tuple[int, int]]
+    actions: dict[int, ObjectActions]
+    plan: Plan
+
+
+@dataclass
+class StepRecord:
+    """What happened to one object of the plan.
+
+    ``planned_nav`` and ``planned_pick`` are the costs in the plan in force when the robot
+    set off for it; ``expected_pick`` is the modelled pick time at the wrist camera's pose
+    (what the arm executed); ``refine_shift`` is the distance (m) between the world model's
+    estimate and the wrist camera's. ``outcome`` is ``grasped``, ``failed``, ``not found``,
+    ``unreachable``, ``blocked`` (every action needs an object that stays on the table) or
+    ``left`` (a cycle of blockers), with ``reason`` for the last two; ``contacts`` are every
+    contact of its attempts with the true scene.
+    """
+
+    object_id: str
+    true_id: str | None
+    class_name: str
+    outcome: str = "pending"
+    base: int | None = None
+    grasp: str = ""
+    planned_nav: float = 0.0
+    planned_pick: float = 0.0
+    expected_pick: float = 0.0
+    executed_nav: float = 0.0
+    executed_pick: float = 0.0
+    failed_time: float = 0.0
+    look_time: float = 0.0
+    attempts: int = 0
+    refine_shift: float = float("nan")
+    end: float = 0.0
+    reason: str = ""
+    contacts: list[Contact] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class Sample:
+    """The state at one time of the timeline, for drawing.
+
+    ``tcp`` is the gripper's (x, y) in the world, ``carried`` the true id of the object in
+    the gripper, ``on_table`` the true objects still on the table with their (x, y, yaw).
+    """
+
+    t: float
+    base: tuple[float, float, float]
+    tcp: tuple[float, float]
+    carried: str | None
+    on_table: dict[str, tuple[float, float, float]]
+    label: str
+
+
+@dataclass
+class ExecutionResult:
+    """Everything the execution did, in order.
+
+    Attributes
+    ----------
+    steps
+        One record per object of the world model, in the order they were dealt with.
+    drives, attempts, replans
+        Every drive, grasp attempt and replan.
+    log
+        Human-readable events with their times.
+    timeline
+        Sampled states for the animation.
+    planned_cost
+        Cost of the original plan, s.
+    total_time
+        Executed time from start to the last object, s.
+    missed
+        True objects the world model had no anchor for (never planned).
+    """
+
+    steps: list[StepRecord]
+    drives: list[DriveRecord]
+    attempts: list[AttemptRecord]
+    replans: list[ReplanRecord]
+    log: list[tuple[float, str]]
+    timeline: list[Sample]
+    planned_cost: float
+    total_time: float
+    missed: list[str]
+    params: ExecutionParams
+
+    @property
+    def grasped(self) -> list[str]:
+        """World-model ids of the objects put on the tray, in order."""
+        return [s.object_id for s in self.steps if s.outcome == "grasped"]
+
+    @property
+    def contacts(self) -> list[Contact]:
+        """Every contact of the executed arm with the true scene, in time order."""
+        return [c for a in self.attempts for c in a.contacts]
+
+    @property
+    def modelled_time(self) -> float:
+        """What the executed motions take at the modelled speeds (drives + picks + looks), s."""
+        return (
+            sum(d.planned for d in self.drives)
+            + sum(a.expected for a in self.attempts)
+            + sum(s.look_time for s in self.steps)
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON summary: steps, drives, attempts, replans and totals."""
+
+        def num(x: float) -> float | None:
+            return float(x) if np.isfinite(x) else None
+
+        return {
+            "params": {k: getattr(self.params, k) for k in self.params.__dataclass_fields__},
+            "planned_cost": self.planned_cost,
+            "total_time": self.total_time,
+            "modelled_time": self.modelled_time,
+            "max_relative_deviation": self.params.max_relative_deviation,
+            "grasped": self.grasped,
+            "left_on_table": [s.object_id for s in self.steps if s.outcome != "grasped"],
+            "missed_by_world_model": self.missed,
+            "num_contacts": len(self.contacts),
+            "contacts": [c.to_json() for c in self.contacts],
+            "steps": [
+                {
+                    "object_id": s.object_id,
+                    "true_id": s.true_id,
+                    "class": s.class_name,
+                    "outcome": s.outcome,
+                    "base": s.base,
+                    "grasp": s.grasp,
+                    "planned_nav": s.planned_nav,
+                    "planned_pick": s.planned_pick,
+                    "expected_pick": s.expected_pick,
+                    "executed_nav": s.executed_nav,
+                    "executed_pick": s.executed_pick,
+                    "failed_time": s.failed_time,
+                    "look_time": s.look_time,
+                    "attempts": s.attempts,
+                    "refine_shift": num(s.refine_shift),
+                    "end": s.end,
+                    "reason": s.reason,
+                    "contacts": [c.to_json() for c in s.contacts],
+                }
+                for s in self.steps
+            ],
+            "drives": [
+                {
+                    "start": d.start,
+                    "origin": d.origin,
+                    "target": d.target,
+                    "via": d.via,
+                    "planned": d.planned,
+                    "executed": d.executed,
+                    "factor": d.factor,
+                }
+                for d in self.drives
+            ],
+            "attempts": [
+                {
+                    "start": a.start,
+                    "base": a.base,
+                    "grasp": a.grasp,
+                    "expected": a.expected,
+                    "executed": a.executed,
+                    "factor": a.factor,
+                    "success": a.success,
+                    "object_id": a.object_id,
+                    "blockers": list(a.blockers),
+                    "contacts": [c.to_json() for c in a.contacts],
+                }
+                for a in self.attempts
+            ],
+            "replans": [
+                {
+                    "time": r.time,
+                    "object_id": r.object_id,
+                    "reason": r.reason,
+                    "at_base": r.at_base,
+                    "before": num(r.before),
+                    "after": r.after,
+                    "optimal": r.optimal,
+                    "remaining": r.remaining,
+                }
+                for r in self.replans
+            ],
+            "log": [[t, msg] for t, msg in self.log],
+        }
