@@ -13,9 +13,10 @@ Per pick attempt the legs are (:data:`PICK_LEGS`, :data:`FAILED_LEGS`): home →
 pre-grasp → grasp with the gripper open, grasp → lift closed, lift → tray carrying the object
 (a successful grasp) and tray → home open; a failed grasp goes lift → home open instead. As in
 the planner's model the object being picked is not checked on its own attempt (the gripper
-is meant to reach around it). The table is checked as a fixed obstacle, and so are the mobile
-base and the arm itself: such a hit stops the checker on a leg, so the leg is split in halves
-(down to 1/2^``max_split`` of its length) to find the object contacts on the rest of it.
+is meant to reach around it). The objects are checked with a checker that ignores the table,
+the base and the arm itself (:meth:`PickChecker.objects_only`), so that no such hit stops it
+on a leg; a second check reports, per leg, the first of the table (a fixed obstacle), the
+mobile base or a self-collision that the leg hits.
 """
 
 from __future__ import annotations
@@ -110,8 +111,6 @@ class ContactChecker:
         The checker's motion resolution, m.
     margin
         Growth of every true object, m; 0 reports contacts of the shapes.
-    max_split
-        How often a leg hit by the table, the base or the arm is halved to check the rest.
     """
 
     def __init__(
@@ -121,16 +120,15 @@ class ContactChecker:
         library: ObjectLibrary,
         resolution: float = DEFAULT_RESOLUTION,
         margin: float = 0.0,
-        max_split: int = 6,
     ) -> None:
         if not (np.isfinite(margin) and margin >= 0):
             raise ValueError(f"contact margin must be a finite length >= 0 in m, got {margin!r}")
         self.checker = PickChecker(robot, resolution=resolution)
+        self.objects = self.checker.objects_only()
         self.robot = robot
         self.table = table_box(table)
         self.library = library
         self.margin = float(margin)
-        self.max_split = int(max_split)
 
     def check(
         self,
@@ -139,7 +137,8 @@ class ContactChecker:
         objects: Sequence[tuple[str, str, FloatArray]],
         grasp: tuple[str, FloatArray] | None,
     ) -> list[tuple[int, str]]:
-        """What each leg touched: ``(leg index, touched)`` pairs in leg order, each once.
+        """What each leg touched: ``(leg index, touched)`` pairs in leg order, each once (the
+        table, base or arm first, then the objects in the order given).
 
         Parameters
         ----------
@@ -167,27 +166,18 @@ class ContactChecker:
             payload = payload_box(cls, grasp[1], self.robot.T_flange_tcp)
         x, y, yaw = (float(v) for v in base_pose)
         T_world_arm = planar_matrix(x, y, yaw) @ self.robot.T_base_arm
-        found: list[set[str]] = [set() for _ in legs]
-        pending = [(i, np.asarray(g.q0), np.asarray(g.q1), 0) for i, g in enumerate(legs)]
-        while pending:
-            res = self.checker.check_segments(
-                T_world_arm,
-                np.stack([np.stack([q0, q1]) for _, q0, q1, _ in pending]),
-                [legs[i].mode for i, _, _, _ in pending],
-                obstacles,
-                grasp_width=width,
-                payload=payload,
-                fixed=[self.table],
-            )
-            nxt = []
-            for (i, q0, q1, depth), code, hits in zip(pending, res.excluded, res.hits, strict=True):
-                found[i].update(ids[m] for m in np.flatnonzero(hits))
-                if code == 0:
-                    continue
-                found[i].add(TABLE if int(code) == 1 else EXCLUDED_REASONS[int(code)])
-                if depth < self.max_split and np.abs(q1 - q0).max() > 0:
-                    mid = (q0 + q1) / 2
-                    nxt += [(i, q0, mid, depth + 1), (i, mid, q1, depth + 1)]
-            pending = nxt
-        order = dict.fromkeys([TABLE, EXCLUDED_REASONS[2], EXCLUDED_REASONS[3], *ids])
-        return [(i, t) for i, f in enumerate(found) for t in order if t in f]
+        segs = np.stack([np.stack([np.asarray(g.q0), np.asarray(g.q1)]) for g in legs])
+        modes = [g.mode for g in legs]
+        hits = self.objects.check_segments(
+            T_world_arm, segs, modes, obstacles, grasp_width=width, payload=payload
+        ).hits
+        none = ObjectObstacles.of([])
+        robot = self.checker.check_segments(
+            T_world_arm, segs, modes, none, width, payload, fixed=[self.table]
+        ).excluded
+        out: list[tuple[int, str]] = []
+        for i in range(len(legs)):
+            if robot[i]:
+                out.append((i, TABLE if int(robot[i]) == 1 else EXCLUDED_REASONS[int(robot[i])]))
+            out += [(i, ids[m]) for m in np.flatnonzero(hits[i])]
+        return out

@@ -35,6 +35,7 @@ closed capsules are placed at the grasp width for the whole leg).
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import combinations
@@ -387,6 +388,22 @@ class PickChecker:
             f(self.T_arm_basebox),
             f(self.base_half),
         )
+
+    def objects_only(self) -> PickChecker:
+        """A copy that checks the objects and fixed boxes only, never the arm against itself
+        or the mobile base (so that no such exclusion hides an object hit on a leg)."""
+        out = copy.copy(self)
+        out.self_pairs = np.zeros((0, 2), dtype=np.int64)
+        f = np.ascontiguousarray
+        out.core = _core.CollisionRobot(
+            f(self.dh),
+            f(self.caps.packed()),
+            np.zeros(len(self.caps.names), dtype=bool),
+            out.self_pairs,
+            f(self.T_arm_basebox),
+            f(self.base_half),
+        )
+        return out
 
     def closed_capsules(self, width: float | FloatArray) -> FloatArray:
         """(A, C, 8) capsule rows with the fingers closed to ``width`` (m, (A,) or scalar).
