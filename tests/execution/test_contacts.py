@@ -21,7 +21,7 @@ from tableclear import random_scene
 from tableclear.costs.problem import compute_costs, to_problem
 from tableclear.execution import ExecutionParams, ExecutionResult, execute
 from tableclear.pipeline import ScenePlan
-from tableclear.planning import solve
+from tableclear.planning import solve, validate_plan
 from tableclear.reachability.objects import PickChecker, grasp_width, payload_box, shape_centre
 from tableclear.scene import default_library
 from tableclear.scene.schema import Scene
@@ -214,3 +214,30 @@ def test_geometry_blind_plan_contacts_are_those_of_dense_sampling(
     assert js["num_contacts"] == len(res.contacts) == sum(len(s.contacts) for s in res.steps)
     assert {c["touched"] for c in js["contacts"]} >= set().union(*reported)
     assert any("contact with" in msg for _, msg in res.log)
+
+
+@pytest.mark.parametrize("seed", [0, 2])
+def test_replans_never_take_an_action_before_its_blockers_are_gone(seed: int) -> None:
+    """Noisy wrist camera, failing grasps and a bumped object on a dense table: every replan
+    is a valid plan of its sub-problem (blockers first; ``validate_plan``)."""
+    scene = random_scene(seed, 12, clutter="dense")
+    sp = _plan(scene, geometry=True)
+    moved = [
+        o.model_copy(
+            update={"position": (o.position[0] + 0.02, o.position[1] - 0.015, o.position[2])}
+        )
+        if i == 3
+        else o
+        for i, o in enumerate(scene.objects)
+    ]
+    truth = scene.model_copy(update={"objects": moved})
+    params = ExecutionParams(seed=seed, grasp_failure_prob=0.3, wrist_position_sigma=0.004)
+    res = execute(sp, truth, params)
+    assert res.replans, res.log
+    blocked_replans = 0
+    for r in res.replans:
+        assert validate_plan(r.sub.problem, r.plan) == [], r.reason
+        blocked_replans += any(a.blockers for a in r.sub.problem.actions)
+    assert blocked_replans, "no replanned problem had blockers: nothing was tested"
+    outcomes = {s.outcome for s in res.steps}
+    assert outcomes <= {"grasped", "failed", "not found", "unreachable", "blocked", "left"}

@@ -461,7 +461,7 @@ class _Executor:
                 looked[n] = k
                 if cls is None or T is None:
                     self._say(f"wrist camera: no object at {st.object_id}'s estimate")
-                    st.outcome = "not found"
+                    st.outcome, st.end = "not found", self.clock
                     order.append(n)
                     actions.pop(n)
                     self.gone.add(n)
