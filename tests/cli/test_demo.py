@@ -148,3 +148,19 @@ def test_a_bumped_object_forces_a_replan(tmp_path: Path) -> None:
             timeout=300,
         )
         assert bad.returncode == 2 and word in bad.stderr and "Traceback" not in bad.stderr, spec
+
+
+def test_demo_clutter_runs_a_dense_table_without_contacts(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    proc = subprocess.run(
+        [sys.executable, "-c", "from tableclear.cli import main; main()", "demo", "--clutter",
+         "--frames", "10", "--out", str(out)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert 'clutter="dense"' in proc.stdout
+    assert "contacts with the true scene: 0" in proc.stdout
+    rep: dict[str, Any] = json.loads((out / "report.json").read_text())
+    assert len(rep["ground_truth"]["objects"]) == 12
+    assert rep["contacts"] == {"count": 0, "touched": []}
+    assert rep["execution"]["num_contacts"] == 0 and rep["execution"]["contacts"] == []

@@ -172,6 +172,14 @@ def demo_cmd(
     grasp_failure_prob: Annotated[
         float, typer.Option(help="Probability that a grasp attempt fails.")
     ] = ExecutionParams.grasp_failure_prob,
+    clutter: Annotated[
+        bool,
+        typer.Option(
+            "--clutter",
+            help="A dense table instead of the default scene: random_scene(seed, 12, "
+            'clutter="dense"), through the same world model, plan and execution.',
+        ),
+    ] = False,
     bump: Annotated[
         str | None,
         typer.Option(
@@ -188,9 +196,14 @@ def demo_cmd(
         raise UserInputError(f"--grasp-failure-prob: must be in [0, 1], got {grasp_failure_prob}")
     wall: dict[str, float] = {}
     t0 = time.perf_counter()
+    if scene is not None and clutter:
+        raise UserInputError("--clutter: give either --scene FILE or --clutter, not both")
     if scene is not None:
         truth = load_scene(str(scene))
         source = str(scene)
+    elif clutter:
+        truth = check_scene(random_scene(seed, 12, clutter="dense"), f"<dense scene, seed {seed}>")
+        source = f'random_scene({seed}, 12, clutter="dense")'
     else:
         truth = check_scene(random_scene(seed), f"<default scene, seed {seed}>")
         source = f"random_scene({seed})"
@@ -269,6 +282,13 @@ def demo_cmd(
         f"wrist-camera looks {looks:.2f} s",
         highlight=False,
     )
+    contacts = res.contacts
+    touched = sorted({ct.touched for ct in contacts})
+    console.print(
+        f"contacts with the true scene: {len(contacts)}"
+        + (f" ({', '.join(touched)})" if touched else ""),
+        highlight=False,
+    )
     for m in res.missed:
         console.print(f"[yellow]missed by the world model (not planned):[/] {m}")
 
@@ -302,6 +322,7 @@ def demo_cmd(
         },
         "plan": sp.to_json(),
         "execution": res.to_json(),
+        "contacts": {"count": len(contacts), "touched": touched},
         "wall_seconds": wall,
         "files": {k: v.name for k, v in files.items()},
     }
