@@ -390,7 +390,7 @@ impl CollisionRobot {
     /// Checks straight joint segments at one arm base pose; see `_core.pyi`.
     #[pyo3(signature = (T_world_arm, segments, mode, caps_closed, payload_T_flange,
                         payload_half, fixed_T, fixed_half, fixed_margin, obj_T, obj_kind,
-                        obj_size, obj_margin, resolution=0.01))]
+                        obj_size, obj_margin, resolution=0.01, full=false))]
     #[allow(clippy::too_many_arguments, non_snake_case)]
     fn segments_collisions<'py>(
         &self,
@@ -409,6 +409,7 @@ impl CollisionRobot {
         obj_size: PyReadonlyArray2<'py, f64>,
         obj_margin: PyReadonlyArray1<'py, f64>,
         resolution: f64,
+        full: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let res = resolution_ok(resolution)?;
         let w = world_from(
@@ -469,7 +470,16 @@ impl CollisionRobot {
                 fixed: &w.fixed,
                 objects: &w.objects,
             };
-            check_segments(robot, &scene, &tw, &legs, &closed, Some(&payload), res)
+            check_segments(
+                robot,
+                &scene,
+                &tw,
+                &legs,
+                &closed,
+                Some(&payload),
+                res,
+                full,
+            )
         });
         result_dict(py, &out, nm)
     }

@@ -211,10 +211,11 @@ class CollisionRobot:
         obj_size: npt.NDArray[np.float64],
         obj_margin: npt.NDArray[np.float64],
         resolution: float = 0.01,
+        full: bool = False,
     ) -> dict[str, Any]:
         """Checks S straight segments ``segments`` (S, 2, 6) at one arm base pose
         ``T_world_arm`` (4, 4), each with ``mode`` (S,) 0 open, 1 closed (``caps_closed``
         (C, 8)), 2 closed and carrying the box ``payload_T_flange`` (4, 4), ``payload_half``
-        (3,). No object is skipped. Same obstacles and result keys as ``pick_collisions``,
-        with S rows.
+        (3,). No object is skipped. Same obstacles, ``full`` and result keys as
+        ``pick_collisions``, with S rows.
         """

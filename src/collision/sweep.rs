@@ -609,7 +609,8 @@ pub fn check_picks(
         .collect()
 }
 
-/// Checks one free segment at arm base pose `t_world_arm` (no object skipped).
+/// Checks one free segment at arm base pose `t_world_arm` (no object skipped); `full` as in
+/// [`check_pick`].
 #[allow(clippy::too_many_arguments)]
 pub fn check_segment(
     robot: &Robot,
@@ -619,9 +620,11 @@ pub fn check_segment(
     closed: &[Body],
     payload: Option<&Payload>,
     resolution: f64,
+    full: bool,
     s: &mut Scratch,
 ) -> Verdict {
-    let ctx = Ctx::new(robot, scene, t_world_arm, None, resolution);
+    let mut ctx = Ctx::new(robot, scene, t_world_arm, None, resolution);
+    ctx.full = full;
     let mut hits = vec![false; scene.objects.len()];
     let mut configs = 0u64;
     let bodies = if leg.mode == LegMode::Open {
@@ -631,7 +634,7 @@ pub fn check_segment(
     };
     match ctx.leg(leg, bodies, payload, &mut hits, &mut configs, s) {
         Ok(()) => Verdict {
-            excluded: Excluded::Free,
+            excluded: ctx.excluded.get().unwrap_or(Excluded::Free),
             hits,
             configs,
         },
@@ -644,6 +647,7 @@ pub fn check_segment(
 }
 
 /// Checks free segments in parallel (rayon); results in input order.
+#[allow(clippy::too_many_arguments)]
 pub fn check_segments(
     robot: &Robot,
     scene: &Scene<'_>,
@@ -652,6 +656,7 @@ pub fn check_segments(
     closed: &[Body],
     payload: Option<&Payload>,
     resolution: f64,
+    full: bool,
 ) -> Vec<Verdict> {
     legs.par_iter()
         .map_init(Scratch::default, |s, leg| {
@@ -663,6 +668,7 @@ pub fn check_segments(
                 closed,
                 payload,
                 resolution,
+                full,
                 s,
             )
         })
@@ -810,7 +816,7 @@ mod tests {
             mode: LegMode::Open,
         };
         let mut s = Scratch::default();
-        let v = check_segment(&r, &scene, &ID, &leg, &[], None, 0.01, &mut s);
+        let v = check_segment(&r, &scene, &ID, &leg, &[], None, 0.01, false, &mut s);
         assert_eq!(v.excluded, Excluded::Free);
         assert_eq!(v.hits, vec![false, true]);
         // Alone, the far obstacle needs the two end points and one midpoint.
@@ -818,14 +824,22 @@ mod tests {
             fixed: &[],
             objects: &objects[..1],
         };
-        let v = check_segment(&r, &alone, &ID, &leg, &[], None, 0.01, &mut s);
+        let v = check_segment(&r, &alone, &ID, &leg, &[], None, 0.01, false, &mut s);
         assert_eq!((v.hits, v.configs), (vec![false], 3));
         // A fixed obstacle excludes.
         let scene = Scene {
             fixed: &objects[1..],
             objects: &objects[..1],
         };
-        let v = check_segment(&r, &scene, &ID, &leg, &[], None, 0.01, &mut s);
+        let v = check_segment(&r, &scene, &ID, &leg, &[], None, 0.01, false, &mut s);
         assert_eq!(v.excluded, Excluded::Fixed);
+        assert_eq!(v.hits, vec![false]);
+        // In full mode the exclusion is reported and the objects are still checked: the far
+        // object alone (no exclusion) and next to the fixed one give the same hits.
+        let full = check_segment(&r, &scene, &ID, &leg, &[], None, 0.01, true, &mut s);
+        let free = check_segment(&r, &alone, &ID, &leg, &[], None, 0.01, true, &mut s);
+        assert_eq!(full.excluded, Excluded::Fixed);
+        assert_eq!(free.excluded, Excluded::Free);
+        assert_eq!(full.hits, free.hits);
     }
 }

@@ -7,6 +7,7 @@ import pytest
 
 from tableclear.costs.grasp import GraspTimer
 from tableclear.costs.navigation import NavWorld, trapezoid
+from tableclear.costs.problem import compute_costs
 from tableclear.execution import arm_leg, base_drive, planned_drive, trapezoid_distance
 from tableclear.geometry import wrap_angle
 from tableclear.pipeline import ScenePlan
@@ -79,7 +80,9 @@ def test_arm_leg_is_ruckig_time_scaled(planned: ScenePlan, factor: float) -> Non
 def test_chains_of_the_closed_matrix_are_driven_through_their_stopover(
     planned: ScenePlan,
 ) -> None:
-    c = planned.costs
+    # A navigation property: the geometry-blind costs keep more base poses, and so more
+    # pairs whose closed time needs a stopover, than the default (geometry-aware) ones.
+    c = compute_costs(planned.scene, robot=planned.costs.robot, object_collisions=False)
     world = NavWorld.of(planned.scene, c.robot)
     nav = c.nav
     k = len(nav)

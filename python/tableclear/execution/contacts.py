@@ -13,10 +13,9 @@ Per pick attempt the legs are (:data:`PICK_LEGS`, :data:`FAILED_LEGS`): home →
 pre-grasp → grasp with the gripper open, grasp → lift closed, lift → tray carrying the object
 (a successful grasp) and tray → home open; a failed grasp goes lift → home open instead. As in
 the planner's model the object being picked is not checked on its own attempt (the gripper
-is meant to reach around it). The objects are checked with a checker that ignores the table,
-the base and the arm itself (:meth:`PickChecker.objects_only`), so that no such hit stops it
-on a leg; a second check reports, per leg, the first of the table (a fixed obstacle), the
-mobile base or a self-collision that the leg hits.
+is meant to reach around it). The check runs in ``full`` mode: a leg that also hits the table
+(a fixed obstacle), the mobile base or the arm itself reports the first such hit, and its
+object contacts are still all found.
 """
 
 from __future__ import annotations
@@ -124,7 +123,6 @@ class ContactChecker:
         if not (np.isfinite(margin) and margin >= 0):
             raise ValueError(f"contact margin must be a finite length >= 0 in m, got {margin!r}")
         self.checker = PickChecker(robot, resolution=resolution)
-        self.objects = self.checker.objects_only()
         self.robot = robot
         self.table = table_box(table)
         self.library = library
@@ -168,13 +166,10 @@ class ContactChecker:
         T_world_arm = planar_matrix(x, y, yaw) @ self.robot.T_base_arm
         segs = np.stack([np.stack([np.asarray(g.q0), np.asarray(g.q1)]) for g in legs])
         modes = [g.mode for g in legs]
-        hits = self.objects.check_segments(
-            T_world_arm, segs, modes, obstacles, grasp_width=width, payload=payload
-        ).hits
-        none = ObjectObstacles.of([])
-        robot = self.checker.check_segments(
-            T_world_arm, segs, modes, none, width, payload, fixed=[self.table]
-        ).excluded
+        found = self.checker.check_segments(
+            T_world_arm, segs, modes, obstacles, width, payload, fixed=[self.table], full=True
+        )
+        hits, robot = found.hits, found.excluded
         out: list[tuple[int, str]] = []
         for i in range(len(legs)):
             if robot[i]:

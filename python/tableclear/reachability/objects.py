@@ -35,7 +35,6 @@ closed capsules are placed at the grasp width for the whole leg).
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import combinations
@@ -389,22 +388,6 @@ class PickChecker:
             f(self.base_half),
         )
 
-    def objects_only(self) -> PickChecker:
-        """A copy that checks the objects and fixed boxes only, never the arm against itself
-        or the mobile base (so that no such exclusion hides an object hit on a leg)."""
-        out = copy.copy(self)
-        out.self_pairs = np.zeros((0, 2), dtype=np.int64)
-        f = np.ascontiguousarray
-        out.core = _core.CollisionRobot(
-            f(self.dh),
-            f(self.caps.packed()),
-            np.zeros(len(self.caps.names), dtype=bool),
-            out.self_pairs,
-            f(self.T_arm_basebox),
-            f(self.base_half),
-        )
-        return out
-
     def closed_capsules(self, width: float | FloatArray) -> FloatArray:
         """(A, C, 8) capsule rows with the fingers closed to ``width`` (m, (A,) or scalar).
 
@@ -538,13 +521,15 @@ class PickChecker:
         payload: tuple[FloatArray, FloatArray] | None = None,
         fixed: Sequence[tuple[FloatArray, FloatArray]] = (),
         fixed_margin: float = 0.0,
+        full: bool = False,
     ) -> PickCollisions:
         """Checks S straight joint segments at one arm base pose (the execution side).
 
         ``segments`` (S, 2, 6) are start and end configurations; ``mode`` (S,) is 0 (gripper
         open), 1 (closed to ``grasp_width``) or 2 (closed and carrying ``payload``, a
         ``(T_flange_box, half)`` pair). No object is skipped: leave the carried one out of
-        ``objects``. A zero-length segment is a static check of one configuration.
+        ``objects``. A zero-length segment is a static check of one configuration. ``full``:
+        an exclusion does not stop a segment's check (as in :meth:`check`).
         """
         s = np.asarray(segments, dtype=np.float64).reshape(-1, 2, 6)
         md = np.asarray(mode, dtype=np.uint8).reshape(-1)
@@ -569,5 +554,6 @@ class PickChecker:
             f(objects.size),
             f(objects.margin),
             resolution=self.resolution,
+            full=full,
         )
         return PickCollisions(out["excluded"], out["hits"], int(out["configs_checked"]))
