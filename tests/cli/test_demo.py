@@ -127,7 +127,7 @@ def test_a_bumped_object_forces_a_replan(tmp_path: Path) -> None:
     run = [sys.executable, "-c", "from tableclear.cli import main; main()", "demo"]
     out = tmp_path / "out"
     proc = subprocess.run(
-        [*run, "--bump", "cracker-box-1:0.08,0.05,1.0", "--out", str(out)],
+        [*run, "--bump", "cracker-box-1:-0.08,0.05,1.0", "--out", str(out)],
         capture_output=True,
         text=True,
         timeout=300,
