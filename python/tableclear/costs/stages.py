@@ -1,0 +1,263 @@
+"""The stages of the cost computation, in the order :func:`~tableclear.costs.problem.compute_costs`
+runs them: reachability (candidate base poses per grasp, cached), filters (room, obstacles,
+navigability), actions (every candidate pick), collisions (whole pick motions: exclusions and
+blockers, :mod:`tableclear.costs.collisions`), reduce (the undominated actions per object
+and base pose) and navigation (travel times).
+
+Between stages the candidates travel as :class:`_Rows`, parallel arrays with one row per
+(object, grasp, base pose).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import shapely
+
+from tableclear import _core
+from tableclear.costs.collisions import (
+    PickMotions,
+    check_motions,
+    object_margins,
+    pareto_reduce,
+    settle_unreachable,
+)
+from tableclear.costs.navigation import NavWorld, navigation_costs
+from tableclear.geometry import FloatArray, IntArray
+from tableclear.reachability.cache import NpzCache
+from tableclear.reachability.candidates import GraspCandidates, GridSpec, grasp_candidates
+from tableclear.reachability.objects import ObjectObstacles, PickChecker
+from tableclear.robot.model import RobotModel
+from tableclear.scene.library import ObjectLibrary
+from tableclear.scene.schema import Scene
+
+NAV_CLOSURE_MAX = 1000
+"""Largest K for which the navigation matrix gets its min-plus closure (O(K^3))."""
+
+
+def _footprints_clear(scene: Scene, robot: RobotModel, poses: FloatArray) -> npt.NDArray[np.bool_]:
+    """Footprints inside the room and clear of the room's obstacles (the table is done)."""
+    b = robot.base
+    hx, hy = b.length / 2, b.width / 2
+    local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    wx = poses[:, None, 0] + c[:, None] * local[:, 0] - s[:, None] * local[:, 1]
+    wy = poses[:, None, 1] + s[:, None] * local[:, 0] + c[:, None] * local[:, 1]
+    rects = shapely.polygons(np.stack([wx, wy], axis=-1))
+    ok = np.ones(len(poses), dtype=bool)
+    if scene.room is not None:
+        room = scene.room.bounds_polygon()
+        if room is not None:
+            ok &= shapely.covered_by(rects, room)
+        for o in scene.room.obstacle_polygons():
+            ok &= ~shapely.intersects(rects, o)
+    out: npt.NDArray[np.bool_] = ok
+    return out
+
+
+@dataclass(frozen=True)
+class _Reach:
+    """Output of the reachability stage: every (object, grasp) pose and its candidates."""
+
+    owners: list[tuple[int, str]]  # (scene object row, grasp name) per grasp pose
+    T_world_tcps: list[FloatArray]
+    cands: list[GraspCandidates]
+
+
+@dataclass(frozen=True)
+class _Poses:
+    """Output of the filter stage: the distinct candidate base poses and which survive."""
+
+    index: IntArray  # (U, 3) grid indices
+    pose: FloatArray  # (U, 3) x, y, yaw
+    inverse: IntArray  # candidate row (all grasps, concatenated) -> distinct pose
+    ok: npt.NDArray[np.bool_]  # (U,) footprint clear, dockable, connected to the start
+    world: NavWorld
+
+
+@dataclass
+class _Rows:
+    """Candidate actions (object, grasp, base pose) as parallel arrays, one row each."""
+
+    obj: IntArray  # scene object row
+    uid: IntArray  # distinct base pose
+    src: IntArray  # grasp pose index (into _Reach.cands)
+    row: IntArray  # row in that grasp's candidates
+    time: FloatArray
+    hits: npt.NDArray[np.bool_]  # (R, M) scene objects the pick's motion hits
+
+    def take(self, sel: npt.NDArray[np.intp] | npt.NDArray[np.bool_]) -> _Rows:
+        return _Rows(
+            self.obj[sel],
+            self.uid[sel],
+            self.src[sel],
+            self.row[sel],
+            self.time[sel],
+            self.hits[sel],
+        )
+
+
+def reachability_stage(
+    scene: Scene, robot: RobotModel, library: ObjectLibrary, grid: GridSpec, cache: NpzCache
+) -> _Reach:
+    """Candidate base poses of every (object, grasp), evaluated together (one batch IK per
+    stage, cached per grasp)."""
+    owners: list[tuple[int, str]] = []
+    T_world_tcps: list[FloatArray] = []
+    for n, obj in enumerate(scene.objects):
+        for g in library[obj.class_name].grasps:
+            owners.append((n, g.name))
+            T_world_tcps.append(obj.T_world_object @ g.T_object_tcp)
+    cands = grasp_candidates(robot, scene.table, grid, T_world_tcps, cache)
+    return _Reach(owners, T_world_tcps, cands)
+
+
+def filter_stage(
+    scene: Scene, robot: RobotModel, grid: GridSpec, reach: _Reach, warnings: list[str]
+) -> _Poses:
+    """The scene's filters on the distinct base poses: room, obstacles, navigability."""
+    cands = reach.cands
+    all_idx = np.vstack([c.index for c in cands]) if cands else np.zeros((0, 3), dtype=np.int64)
+    uniq, inverse = np.unique(all_idx, axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    poses = grid.pose(uniq[:, 0], uniq[:, 1], uniq[:, 2])
+    ok = _footprints_clear(scene, robot, poses)
+    world = NavWorld.of(scene, robot)
+    if ok.any():
+        dock, _, nav_ok = world.docking(poses[ok])
+        start = np.asarray(scene.robot.start, dtype=np.float64)
+        start_dock, _, start_ok = world.docking(start[None])
+        home = start_dock[0] if start_ok[0] else world.nearest_free(start[:2])[0]
+        cut_off = nav_ok & ~world.connected(dock, home)
+        if cut_off.any():
+            warnings.append(
+                f"{int(cut_off.sum())} candidate base poses cannot be driven to from the start "
+                "pose (obstacles cut them off) and were dropped"
+            )
+        ok[np.flatnonzero(ok)[~nav_ok | cut_off]] = False
+    return _Poses(uniq, poses, inverse, ok, world)
+
+
+def action_stage(reach: _Reach, poses: _Poses, num_objects: int) -> _Rows:
+    """Every candidate action on a surviving base pose, ordered by object, base pose and
+    pick time (so the first row of an (object, base pose) run is its fastest grasp)."""
+    cands = reach.cands
+    sizes = np.array([len(c.time) for c in cands], dtype=np.int64)
+    rows = _Rows(
+        obj=np.repeat(np.array([o for o, _ in reach.owners], dtype=np.int64), sizes),
+        uid=poses.inverse.astype(np.int64),
+        src=np.repeat(np.arange(len(cands), dtype=np.int64), sizes),
+        row=np.concatenate([np.arange(n, dtype=np.int64) for n in sizes])
+        if len(cands)
+        else np.zeros(0, dtype=np.int64),
+        time=np.concatenate([c.time for c in cands]) if cands else np.zeros(0),
+        hits=np.zeros((int(sizes.sum()), num_objects), dtype=bool),
+    )
+    rows = rows.take(poses.ok[rows.uid])
+    return rows.take(np.lexsort((rows.time, rows.uid, rows.obj)))
+
+
+def collision_stage(
+    scene: Scene,
+    robot: RobotModel,
+    library: ObjectLibrary,
+    reach: _Reach,
+    poses: _Poses,
+    rows: _Rows,
+    margin: float,
+    resolution: float,
+) -> tuple[_Rows, dict[str, Any]]:
+    """Every candidate pick's whole motion against the table, the base, the arm itself (which
+    exclude it) and the other objects grown by ``margin`` and their position uncertainty
+    (its blockers); see :mod:`tableclear.costs.collisions`."""
+    checker = PickChecker(robot, resolution=resolution)
+    motions = PickMotions.of_rows(
+        robot,
+        scene,
+        library,
+        reach.cands,
+        reach.owners,
+        poses.pose[rows.uid],
+        rows.obj,
+        rows.src,
+        rows.row,
+    )
+    obstacles = ObjectObstacles.from_scene(scene, library, object_margins(scene, margin))
+    res = check_motions(checker, scene, library, motions, obstacles)
+    rows.hits = res.hits
+    info = {
+        "objects": True,
+        "margin": margin,
+        "resolution": resolution,
+        "configs_checked": res.configs_checked,
+        "excluded": int((res.excluded != 0).sum()),
+    }
+    return rows.take(res.excluded == 0), info
+
+
+def reduce_stage(rows: _Rows, num_objects: int) -> _Rows:
+    """At each (object, base pose), the grasps that no faster grasp there dominates: one
+    with a subset of its blockers (without blockers, just the fastest grasp); then the
+    actions blocked by an object that has no action left are dropped, until none is."""
+    key = rows.obj * (int(rows.uid.max()) + 1 if len(rows.uid) else 1) + rows.uid
+    rows = rows.take(pareto_reduce(key, rows.time, rows.hits))
+    return rows.take(settle_unreachable(rows.obj, rows.hits, num_objects))
+
+
+def unreachable_reason(
+    reach: _Reach, n: int, surviving: int, before_collisions: _Rows, scene: Scene
+) -> str:
+    """Why scene object ``n`` has no action (empty when it has one)."""
+    if surviving:
+        return ""
+    mine = before_collisions.obj == n
+    if mine.any():
+        hit = before_collisions.hits[mine]
+        if not hit.any():
+            return "every motion that reaches it hits the table, the mobile base or the arm itself"
+        common = np.flatnonzero(hit.all(axis=0))
+        names = ", ".join(
+            scene.objects[m].id for m in (common if len(common) else hit.any(0).nonzero()[0])
+        )
+        which = "hits" if len(common) else "hits at least one of"
+        return f"every grasp {which} {names}, which cannot be grasped at all"
+    mine = [i for i, (o, _) in enumerate(reach.owners) if o == n]
+    if sum(reach.cands[i].n_reach for i in mine) == 0:
+        return (
+            "too far from every table edge: no base pose with its footprint clear of the "
+            "table reaches any of its grasps"
+        )
+    if sum(reach.cands[i].n_kinematic for i in mine) == 0:
+        return "no IK branch reaches its grasp, pre-grasp and lift poses smoothly"
+    if sum(len(reach.cands[i].time) for i in mine) == 0:
+        return "every arm configuration that reaches it collides with the table or the base"
+    return (
+        "blocked by obstacles: every base pose that reaches it is outside the room, "
+        "hits an obstacle or cannot be driven to"
+    )
+
+
+def navigation_stage(
+    scene: Scene, world: NavWorld, bases: FloatArray, close: bool | None, warnings: list[str]
+) -> tuple[FloatArray, FloatArray, bool]:
+    """Travel times between the base poses and from the start, min-plus closed when
+    ``close`` (default: K <= :data:`NAV_CLOSURE_MAX`)."""
+    if not len(bases):
+        return np.zeros((0, 0)), np.zeros(0), False
+    nc = navigation_costs(world, bases, np.asarray(scene.robot.start, dtype=np.float64))
+    nav, start_nav = nc.matrix, nc.start
+    warnings += nc.warnings
+    closed = close if close is not None else len(bases) <= NAV_CLOSURE_MAX
+    if closed:
+        # Stopping over at another base pose can beat the direct corner path (one stop
+        # fewer); closing makes nav the least time over such chains, a true quasi-metric.
+        full = np.zeros((len(bases) + 1, len(bases) + 1))
+        full[:-1, :-1] = nav
+        full[-1, :-1] = start_nav
+        full[:-1, -1] = np.inf  # never return to the start pose
+        full = _core.min_plus_closure(full)
+        nav, start_nav = full[:-1, :-1].copy(), full[-1, :-1].copy()
+    return nav, start_nav, bool(closed)
