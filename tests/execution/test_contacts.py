@@ -216,28 +216,31 @@ def test_geometry_blind_plan_contacts_are_those_of_dense_sampling(
     assert any("contact with" in msg for _, msg in res.log)
 
 
-@pytest.mark.parametrize("seed", [0, 2])
-def test_replans_never_take_an_action_before_its_blockers_are_gone(seed: int) -> None:
-    """Noisy wrist camera, failing grasps and a bumped object on a dense table: every replan
-    is a valid plan of its sub-problem (blockers first; ``validate_plan``)."""
-    scene = random_scene(seed, 12, clutter="dense")
-    sp = _plan(scene, geometry=True)
-    moved = [
-        o.model_copy(
-            update={"position": (o.position[0] + 0.02, o.position[1] - 0.015, o.position[2])}
-        )
-        if i == 3
-        else o
-        for i, o in enumerate(scene.objects)
-    ]
-    truth = scene.model_copy(update={"objects": moved})
-    params = ExecutionParams(seed=seed, grasp_failure_prob=0.3, wrist_position_sigma=0.004)
-    res = execute(sp, truth, params)
-    assert res.replans, res.log
-    blocked_replans = 0
-    for r in res.replans:
-        assert validate_plan(r.sub.problem, r.plan) == [], r.reason
-        blocked_replans += any(a.blockers for a in r.sub.problem.actions)
-    assert blocked_replans, "no replanned problem had blockers: nothing was tested"
-    outcomes = {s.outcome for s in res.steps}
-    assert outcomes <= {"grasped", "failed", "not found", "unreachable", "blocked", "left"}
+def test_replans_never_take_an_action_before_its_blockers_are_gone() -> None:
+    """Noisy wrist camera, failing grasps and a bumped object on dense tables: every replan
+    is a valid plan of its sub-problem (blockers first; ``validate_plan``). Several scenes,
+    as which of them replan depends on the seeds."""
+    blocked_replans = replans = 0
+    for seed in range(5):
+        scene = random_scene(seed, 12, clutter="dense")
+        sp = _plan(scene, geometry=True)
+        moved = [
+            o.model_copy(
+                update={"position": (o.position[0] + 0.02, o.position[1] - 0.015, o.position[2])}
+            )
+            if i == 3
+            else o
+            for i, o in enumerate(scene.objects)
+        ]
+        truth = scene.model_copy(update={"objects": moved})
+        params = ExecutionParams(seed=seed, grasp_failure_prob=0.3, wrist_position_sigma=0.004)
+        res = execute(sp, truth, params)
+        for r in res.replans:
+            assert validate_plan(r.sub.problem, r.plan) == [], (seed, r.reason)
+            blocked_replans += any(a.blockers for a in r.sub.problem.actions)
+        replans += len(res.replans)
+        outcomes = {s.outcome for s in res.steps}
+        assert outcomes <= {"grasped", "failed", "not found", "unreachable", "blocked", "left"}
+        if blocked_replans >= 2:
+            break
+    assert replans and blocked_replans, "no replanned problem had blockers: nothing was tested"

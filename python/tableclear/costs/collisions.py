@@ -180,9 +180,9 @@ def check_motions(
     obstacles: ObjectObstacles,
     full: bool = False,
 ) -> CollisionResult:
-    """Check every pick against the table, the base, the arm and ``obstacles`` (scene
-    order; each pick's own object is skipped). ``full``: report the objects hit even by
-    motions that are excluded."""
+    """Check every pick against ``obstacles`` (scene order; each pick's own object is
+    skipped), and, when the checker has its robot checks, the table, the base and the arm
+    itself. ``full``: report the objects hit even by motions that are excluded."""
     n = len(motions.obj)
     if n == 0:
         return CollisionResult(np.zeros(0, np.uint8), np.zeros((0, len(obstacles)), bool), 0)
@@ -207,7 +207,7 @@ def check_motions(
         T_flange,
         half,
         width,
-        fixed=[table_box(scene.table)],
+        fixed=[table_box(scene.table)] if checker.robot_checks else [],
         full=full,
     )
     return CollisionResult(res.excluded, res.hits, res.configs_checked)

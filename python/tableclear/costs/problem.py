@@ -203,7 +203,8 @@ def compute_costs(
         clock.append(time.perf_counter())
         seconds[name] = clock[-1] - clock[-2]
 
-    reach = reachability_stage(scene, rob, lib, grid, cache)
+    aware = object_collisions and rob.collision is not None
+    reach = reachability_stage(scene, rob, lib, grid, cache, sweep=aware)
     lap("reachability")
     poses = filter_stage(scene, rob, grid, reach, warnings)
     lap("filters")
@@ -212,7 +213,7 @@ def compute_costs(
     lap("actions")
     before = rows
     collisions: dict[str, Any] = {"objects": False}
-    if object_collisions and rob.collision is not None:
+    if aware:
         rows, collisions = collision_stage(scene, rob, lib, reach, poses, rows, margin, resolution)
     lap("collisions")
     rows = reduce_stage(rows, m)

@@ -29,7 +29,7 @@ from tableclear.costs.navigation import NavWorld, navigation_costs
 from tableclear.geometry import FloatArray, IntArray
 from tableclear.reachability.cache import NpzCache
 from tableclear.reachability.candidates import GraspCandidates, GridSpec, grasp_candidates
-from tableclear.reachability.objects import ObjectObstacles, PickChecker
+from tableclear.reachability.objects import ObjectObstacles, PickChecker, grasp_payload
 from tableclear.robot.model import RobotModel
 from tableclear.scene.library import ObjectLibrary
 from tableclear.scene.schema import Scene
@@ -101,17 +101,28 @@ class _Rows:
 
 
 def reachability_stage(
-    scene: Scene, robot: RobotModel, library: ObjectLibrary, grid: GridSpec, cache: NpzCache
+    scene: Scene,
+    robot: RobotModel,
+    library: ObjectLibrary,
+    grid: GridSpec,
+    cache: NpzCache,
+    sweep: bool = False,
 ) -> _Reach:
     """Candidate base poses of every (object, grasp), evaluated together (one batch IK per
-    stage, cached per grasp)."""
+    stage, cached per grasp); ``sweep``: the branch kept per base pose is the fastest whose
+    whole pick clears the table, the base and the arm itself."""
     owners: list[tuple[int, str]] = []
     T_world_tcps: list[FloatArray] = []
+    payloads = []
     for n, obj in enumerate(scene.objects):
-        for g in library[obj.class_name].grasps:
+        cls = library[obj.class_name]
+        for g in cls.grasps:
             owners.append((n, g.name))
             T_world_tcps.append(obj.T_world_object @ g.T_object_tcp)
-    cands = grasp_candidates(robot, scene.table, grid, T_world_tcps, cache)
+            payloads.append(grasp_payload(cls, g.T_object_tcp, robot, library.gripper_stroke))
+    cands = grasp_candidates(
+        robot, scene.table, grid, T_world_tcps, cache, sweep=sweep, payloads=payloads
+    )
     return _Reach(owners, T_world_tcps, cands)
 
 
@@ -170,32 +181,58 @@ def collision_stage(
     margin: float,
     resolution: float,
 ) -> tuple[_Rows, dict[str, Any]]:
-    """Every candidate pick's whole motion against the table, the base, the arm itself (which
-    exclude it) and the other objects grown by ``margin`` and their position uncertainty
-    (its blockers); see :mod:`tableclear.costs.collisions`."""
-    checker = PickChecker(robot, resolution=resolution)
-    motions = PickMotions.of_rows(
-        robot,
-        scene,
-        library,
-        reach.cands,
-        reach.owners,
-        poses.pose[rows.uid],
-        rows.obj,
-        rows.src,
-        rows.row,
-    )
+    """Candidate picks' whole motions against the other objects grown by ``margin`` and their
+    position uncertainty (its blockers); see :mod:`tableclear.costs.collisions`. The table,
+    the base and the arm itself were swept by the reachability stage (``sweep``, with the
+    same closed fingers and carried object), which kept only picks that clear them.
+
+    Rows come sorted by (object, base pose, pick time). Per (object, base pose) they are
+    checked fastest first, in rounds of one batch each, until one is free of blockers: every
+    slower row there is dominated by it (the reduce stage would drop it), so it is never
+    checked. The rows returned are the checked ones that are not excluded.
+    """
+    checker = PickChecker(robot, resolution=resolution, robot_checks=False)
     obstacles = ObjectObstacles.from_scene(scene, library, object_margins(scene, margin))
-    res = check_motions(checker, scene, library, motions, obstacles)
-    rows.hits = res.hits
+    n = len(rows.obj)
+    key = np.column_stack([rows.obj, rows.uid])
+    first = np.r_[True, np.any(key[1:] != key[:-1], axis=1)] if n else np.zeros(0, dtype=bool)
+    starts = np.flatnonzero(first)
+    ends = np.r_[starts[1:], n].astype(np.int64)
+    seen = np.zeros(n, dtype=bool)
+    excluded = np.zeros(n, dtype=np.uint8)
+    hits = np.zeros((n, len(obstacles)), dtype=bool)
+    cursor, stop = starts.astype(np.int64), ends
+    configs = 0
+    while len(cursor):
+        motions = PickMotions.of_rows(
+            robot,
+            scene,
+            library,
+            reach.cands,
+            reach.owners,
+            poses.pose[rows.uid[cursor]],
+            rows.obj[cursor],
+            rows.src[cursor],
+            rows.row[cursor],
+        )
+        res = check_motions(checker, scene, library, motions, obstacles)
+        seen[cursor] = True
+        excluded[cursor], hits[cursor] = res.excluded, res.hits
+        configs += res.configs_checked
+        done = (res.excluded == 0) & ~res.hits.any(axis=1)
+        nxt = cursor + 1
+        go = ~done & (nxt < stop)
+        cursor, stop = nxt[go], stop[go]
+    rows.hits = hits
     info = {
         "objects": True,
         "margin": margin,
         "resolution": resolution,
-        "configs_checked": res.configs_checked,
-        "excluded": int((res.excluded != 0).sum()),
+        "picks_checked": int(seen.sum()),
+        "configs_checked": configs,
+        "excluded": int((seen & (excluded != 0)).sum()),
     }
-    return rows.take(res.excluded == 0), info
+    return rows.take(seen & (excluded == 0)), info
 
 
 def reduce_stage(rows: _Rows, num_objects: int) -> _Rows:

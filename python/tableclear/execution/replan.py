@@ -40,7 +40,7 @@ from tableclear.geometry import FloatArray, IntArray, matrix_to_quat
 from tableclear.planning import Plan, Problem
 from tableclear.planning.problem import Action
 from tableclear.reachability.candidates import GraspCandidates, grasp_candidates
-from tableclear.reachability.objects import ObjectObstacles, PickChecker
+from tableclear.reachability.objects import ObjectObstacles, PickChecker, grasp_payload
 from tableclear.scene.library import ObjectLibrary, default_library
 from tableclear.scene.schema import Scene, SceneObject
 
@@ -204,7 +204,18 @@ def refine_actions(
     lib = library or default_library()
     grasps = lib[class_name].grasps
     T_world_tcps = [T_world_object @ g.T_object_tcp for g in grasps]
-    cands = grasp_candidates(costs.robot, costs.scene.table, costs.grid, T_world_tcps, cache=None)
+    cls = lib[class_name]
+    cands = grasp_candidates(
+        costs.robot,
+        costs.scene.table,
+        costs.grid,
+        T_world_tcps,
+        cache=None,
+        sweep=bool(costs.collisions.get("objects")),
+        payloads=[
+            grasp_payload(cls, g.T_object_tcp, costs.robot, lib.gripper_stroke) for g in grasps
+        ],
+    )
     lookup = _base_lookup(costs)
     g = costs.grid
     found: list[tuple[int, float, int, int]] = []  # (base, time, grasp, row)

@@ -9,7 +9,11 @@ For a grasp (a TCP pose in the world), the candidate base poses are the grid pos
 * the straight approach is a joint move whose TCP stays within :data:`APPROACH_TOLERANCE` of
   the pre-grasp → grasp line (checked at :data:`APPROACH_SAMPLES` interior points);
 * the capsule model (``robot.yaml``, ``collision``) clears the table block and the mobile
-  base's body at the pre-grasp, along the approach, at the grasp and at the lift pose.
+  base's body at the pre-grasp, along the approach, at the grasp and at the lift pose;
+* with ``sweep`` (the geometry-aware costs), the whole pick, all five joint legs, also clears
+  the table, the base and the arm itself (:class:`tableclear.reachability.objects.PickChecker`,
+  gripper open, nothing carried: the collision stage of the costs then checks the exact
+  gripper and the carried object, and the other objects).
 
 Among the branches that pass, the one with the least pick time is kept
 (:class:`tableclear.costs.grasp.GraspTimer`), with its manipulability.
@@ -37,6 +41,10 @@ from tableclear.robot.kinematics import ArmKinematics
 from tableclear.robot.model import RobotModel
 from tableclear.scene.schema import Table
 
+Payload = tuple[FloatArray, FloatArray, float]
+"""What a grasp carries: the object's box in the flange frame (``T_flange_box``, half extents)
+and the fingers' opening on it, m (see :func:`tableclear.reachability.objects.payload_box`)."""
+
 MAX_JOINT_STEP = 1.0
 """Largest joint change (rad) allowed between grasp and pre-grasp or lift in one branch; a
 10 cm move needing more is a branch flip near a singularity, not a smooth motion."""
@@ -44,7 +52,7 @@ APPROACH_TOLERANCE = 0.01
 """Largest distance (m) of the TCP from the straight approach line during the joint move."""
 APPROACH_SAMPLES = 3
 """Interior samples of the approach checked for collision and straightness."""
-CACHE_VERSION = "reach-3"
+CACHE_VERSION = "reach-4"
 """Bumped whenever the meaning of cached arrays changes."""
 
 
@@ -153,8 +161,16 @@ class GraspCandidates:
         )
 
 
-def grasp_key(robot: RobotModel, grid: GridSpec, T_world_tcp: FloatArray, table: Table) -> str:
-    """Cache key of a grasp's candidates: robot, λ, φ, the grasp pose and the table block.
+def grasp_key(
+    robot: RobotModel,
+    grid: GridSpec,
+    T_world_tcp: FloatArray,
+    table: Table,
+    sweep: bool = False,
+    payload: Payload | None = None,
+) -> str:
+    """Cache key of a grasp's candidates: robot, λ, φ, the grasp pose, the table block and
+    whether whole picks are swept.
 
     The table enters because the footprint and arm-vs-table checks are part of the result;
     the room and obstacles do not (they are filtered afterwards).
@@ -168,6 +184,10 @@ def grasp_key(robot: RobotModel, grid: GridSpec, T_world_tcp: FloatArray, table:
             "grasp": [round(float(x), 9) for x in T_world_tcp[:3].ravel()],
             "table": [list(table.pose), list(table.size)],
             "tol": [MAX_JOINT_STEP, APPROACH_TOLERANCE, APPROACH_SAMPLES],
+            "sweep": sweep,
+            "payload": None
+            if payload is None
+            else [round(float(x), 9) for x in (*payload[0][:3].ravel(), *payload[1], payload[2])],
         }
     )
 
@@ -213,15 +233,27 @@ class CandidateEvaluator:
     ----------
     robot, table, grid
         What the candidates depend on.
+    sweep
+        Also sweep each branch's whole pick against the table, the base and the arm itself,
+        and keep the fastest branch that clears them.
     """
 
-    def __init__(self, robot: RobotModel, table: Table, grid: GridSpec) -> None:
+    def __init__(
+        self, robot: RobotModel, table: Table, grid: GridSpec, sweep: bool = False
+    ) -> None:
         self.robot = robot
         self.table = table
         self.grid = grid
         self.kin = ArmKinematics.of(robot)
         self.timer = GraspTimer.of(robot)
         self.caps = CapsuleModel.of(robot)
+        self.sweeper = None
+        self._payloads: list[Payload] | None = None
+        if sweep and self.caps is not None:
+            from tableclear.reachability.objects import PickChecker, table_box
+
+            self.sweeper = PickChecker(robot)
+            self.sweep_fixed = [table_box(table)]
         self.T_base_arm = robot.T_base_arm
         self.T_flange_tcp = robot.T_flange_tcp
         self.T_tcp_flange = invert(robot.T_flange_tcp)
@@ -286,8 +318,12 @@ class CandidateEvaluator:
         return out
 
     # -- stage 2..4 -------------------------------------------------------------------------
-    def evaluate(self, T_world_tcps: list[FloatArray]) -> list[GraspCandidates]:
-        """Candidates of several grasp poses, with one batch IK call per stage."""
+    def evaluate(
+        self, T_world_tcps: list[FloatArray], payloads: list[Payload] | None = None
+    ) -> list[GraspCandidates]:
+        """Candidates of several grasp poses, with one batch IK call per stage; ``payloads``
+        (one per grasp pose) make the sweep exact: closed fingers and the carried object."""
+        self._payloads = payloads
         idx_list = [self.prefilter(T) for T in T_world_tcps]
         owner = np.concatenate(
             [np.full(len(ix), i, dtype=np.int64) for i, ix in enumerate(idx_list)]
@@ -348,6 +384,11 @@ class CandidateEvaluator:
             free = self._clear(
                 qp2[cursor], qg2[cursor], ql2[cursor], T_arm_world[rows], T_world_tcp[rows]
             )
+            if self.sweeper is not None and free.any():
+                sel = cursor[free]
+                free[free] = self._swept_clear(
+                    qp2[sel], qg2[sel], ql2[sel], ptray[sel], T_arm_world[pr[sel]], owner[pr[sel]]
+                )
             chosen[rows[free]] = cursor[free]
             nxt = cursor[~free] + 1
             alive = nxt < last[~free]
@@ -375,6 +416,44 @@ class CandidateEvaluator:
                     n_kinematic=int(n_kin[i]),
                 )
             )
+        return out
+
+    def _swept_clear(
+        self,
+        q_pre: FloatArray,
+        q_grasp: FloatArray,
+        q_lift: FloatArray,
+        tray: IntArray,
+        T_arm_world: FloatArray,
+        grasp: IntArray,
+    ) -> npt.NDArray[np.bool_]:
+        """Rows whose whole pick clears the table, the base and the arm itself: with the
+        grasp pose's payload (fingers closed on the object, the object carried) when known,
+        else with the fingers open and nothing carried."""
+        from tableclear.reachability.objects import ObjectObstacles
+
+        assert self.sweeper is not None
+        m = len(q_pre)
+        T_box: FloatArray = np.broadcast_to(np.eye(4), (m, 4, 4))
+        half, width = np.zeros((m, 3)), np.full(m, np.inf)  # open fingers, nothing carried
+        if self._payloads is not None:
+            T_box = np.stack([self._payloads[g][0] for g in grasp]).reshape(m, 4, 4)
+            half = np.stack([self._payloads[g][1] for g in grasp]).reshape(m, 3)
+            width = np.array([self._payloads[g][2] for g in grasp], dtype=np.float64)
+        res = self.sweeper.check(
+            invert(T_arm_world),
+            q_pre,
+            q_grasp,
+            q_lift,
+            tray,
+            ObjectObstacles.of([]),
+            np.full(m, -1, dtype=np.int64),
+            T_box,
+            half,
+            width,
+            fixed=self.sweep_fixed,
+        )
+        out: npt.NDArray[np.bool_] = res.excluded == 0
         return out
 
     def _clear(
@@ -424,6 +503,8 @@ def grasp_candidates(
     grid: GridSpec,
     T_world_tcps: list[FloatArray],
     cache: NpzCache | None = None,
+    sweep: bool = False,
+    payloads: list[Payload] | None = None,
 ) -> list[GraspCandidates]:
     """Candidates of every grasp pose, from the cache where possible, else computed together.
 
@@ -435,16 +516,29 @@ def grasp_candidates(
         Grasp (TCP) poses in the world frame.
     cache
         Where results are looked up and stored; None disables caching.
+    sweep
+        Keep, per base pose, the fastest branch whose whole pick clears the table, the base
+        and the arm itself (see :class:`CandidateEvaluator`).
+    payloads
+        With ``sweep``: per grasp pose, what it carries (closed fingers, the object's box).
     """
-    keys = [grasp_key(robot, grid, T, table) for T in T_world_tcps]
+    pl: list[Payload | None] = (
+        list(payloads) if payloads is not None else [None] * len(T_world_tcps)
+    )
+    keys = [
+        grasp_key(robot, grid, T, table, sweep, p) for T, p in zip(T_world_tcps, pl, strict=True)
+    ]
     out: list[GraspCandidates | None] = []
     for k in keys:
         z = cache.load("grasp", k) if cache is not None else None
         out.append(GraspCandidates.from_arrays(z) if z is not None else None)
     missing = [i for i, c in enumerate(out) if c is None]
     if missing:
-        ev = CandidateEvaluator(robot, table, grid)
-        fresh = ev.evaluate([T_world_tcps[i] for i in missing])
+        ev = CandidateEvaluator(robot, table, grid, sweep)
+        fresh = ev.evaluate(
+            [T_world_tcps[i] for i in missing],
+            None if payloads is None else [payloads[i] for i in missing],
+        )
         for i, c in zip(missing, fresh, strict=True):
             out[i] = c
             if cache is not None:

@@ -198,6 +198,15 @@ ACM_PADDING = 0.01
 """Pairs within this distance (m) of contact at home are not checked for self-collision."""
 
 
+def grasp_payload(
+    obj: ObjectClass, T_object_tcp: FloatArray, robot: RobotModel, stroke: float
+) -> tuple[FloatArray, FloatArray, float]:
+    """What a grasp carries, for the reachability sweep: ``(T_flange_box, half extents,
+    finger opening)`` (:func:`payload_box`, :func:`grasp_width`)."""
+    T, half = payload_box(obj, T_object_tcp, robot.T_flange_tcp)
+    return T, half, grasp_width(obj, T_object_tcp, stroke)
+
+
 def self_collision_pairs(
     caps: CapsuleModel, dh: FloatArray, home: FloatArray, padding: float = ACM_PADDING
 ) -> IntArray:
@@ -355,9 +364,14 @@ class PickChecker:
     resolution
         Largest displacement (m) of any point of a body between two configurations at which a
         (body, obstacle) pair is decided exactly (see the module comment).
+    robot_checks
+        Also check the arm against itself and the mobile base (default). False checks only
+        the objects and the fixed boxes given, for picks already known to clear the robot.
     """
 
-    def __init__(self, robot: RobotModel, resolution: float = 0.01) -> None:
+    def __init__(
+        self, robot: RobotModel, resolution: float = 0.01, robot_checks: bool = True
+    ) -> None:
         caps = CapsuleModel.of(robot)
         if caps is None:
             raise ValueError(f"robot {robot.name} has no collision model")
@@ -370,7 +384,14 @@ class PickChecker:
         self.dh: FloatArray = robot.arm.dh.array()
         self.T_flange_tcp: FloatArray = robot.T_flange_tcp
         self.fingers = np.array([n.startswith("finger-") for n in caps.names])
-        self.self_pairs = self_collision_pairs(caps, self.dh, self.home)
+        # Without robot checks, only the objects (and the fixed boxes given) are checked: for
+        # picks whose arm, base and table clearance is already known (the reachability sweep).
+        self.robot_checks = robot_checks
+        self.self_pairs = (
+            self_collision_pairs(caps, self.dh, self.home)
+            if robot_checks
+            else np.zeros((0, 2), dtype=np.int64)
+        )
         b = robot.base
         lo = np.array([-b.length / 2, -b.width / 2, -1.0])
         hi = np.array([b.length / 2, b.width / 2, caps.base_height])
@@ -382,7 +403,7 @@ class PickChecker:
         self.core = _core.CollisionRobot(
             f(self.dh),
             f(caps.packed()),
-            f(caps.base_checked),
+            f(caps.base_checked & robot_checks),
             f(self.self_pairs),
             f(self.T_arm_basebox),
             f(self.base_half),
