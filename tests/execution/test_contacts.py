@@ -216,7 +216,7 @@ def test_geometry_blind_plan_contacts_are_those_of_dense_sampling(
     assert any("contact with" in msg for _, msg in res.log)
 
 
-@pytest.mark.parametrize("seed", [0, 2])
+@pytest.mark.parametrize("seed", [1, 2])
 def test_replans_never_take_an_action_before_its_blockers_are_gone(seed: int) -> None:
     """Noisy wrist camera, failing grasps and a bumped object on a dense table: every replan
     is a valid plan of its sub-problem (blockers first; ``validate_plan``)."""

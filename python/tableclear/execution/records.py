@@ -9,12 +9,13 @@ objects, :class:`~tableclear.execution.contacts.Contact`), :class:`ReplanRecord`
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from tableclear.execution.replan import ObjectActions, RemainingProblem
+from tableclear.execution.views import Exploration, ViewRecord
 from tableclear.planning import Plan
 
 TIME_TOL = 1e-6
@@ -39,7 +40,22 @@ class ExecutionParams:
         Largest distance (m) from the world model's estimate at which the wrist camera finds
         the object.
     look_time
-        Time (s) of one wrist-camera look (not part of the planned cost).
+        Time (s) of one wrist-camera view (not part of the planned cost).
+    wrist_depth_factor
+        A view's position error along its optical axis (projected on the floor) over the one
+        across it (``wrist_position_sigma``); see :mod:`~tableclear.execution.views`.
+    view_prior_sigma
+        Prior position standard deviation (m) of an object whose scene entry has no
+        ``position_sigma``.
+    view_sigma_threshold
+        A look takes views until the largest position standard deviation is at most this (m).
+    max_views
+        Most views of one look.
+    min_visible_fraction
+        A view seeing less of the object's camera-facing surface measures nothing.
+    view_standoff, view_elevation_deg
+        Distance (m) of the wrist camera from the object's centre and its elevation above the
+        table plane (deg).
     grasp_failure_prob
         Probability that a grasp attempt fails.
     max_attempts
@@ -60,6 +76,13 @@ class ExecutionParams:
     wrist_yaw_sigma_deg: float = 1.0
     wrist_gate: float = 0.10
     look_time: float = 0.5
+    wrist_depth_factor: float = 2.0
+    view_prior_sigma: float = 0.005
+    view_sigma_threshold: float = 0.002
+    max_views: int = 4
+    min_visible_fraction: float = 0.3
+    view_standoff: float = 0.30
+    view_elevation_deg: float = 55.0
     grasp_failure_prob: float = 0.1
     max_attempts: int = 3
     slip_sigma: float = 0.005
@@ -75,6 +98,14 @@ class ExecutionParams:
             raise ValueError("speed_sigma * speed_clip must be in [0, 1)")
         if self.sample_dt <= 0:
             raise ValueError(f"sample_dt must be > 0, got {self.sample_dt}")
+        if self.max_views < 1:
+            raise ValueError(f"max_views must be >= 1, got {self.max_views}")
+        if not 0 < self.min_visible_fraction <= 1:
+            raise ValueError(
+                f"min_visible_fraction must be in (0, 1], got {self.min_visible_fraction}"
+            )
+        if self.wrist_depth_factor <= 0 or self.view_standoff <= 0:
+            raise ValueError("wrist_depth_factor and view_standoff must be > 0")
 
     @property
     def max_relative_deviation(self) -> float:
@@ -234,6 +265,17 @@ class StepRecord:
     end: float = 0.0
     reason: str = ""
     contacts: list[Contact] = field(default_factory=list)
+    views: int = 0
+    view_sigma: float = float("nan")
+    view_log: list[ViewRecord] = field(default_factory=list)
+
+    def add_look(self, ex: Exploration, look_time: float) -> None:
+        """Record a look sequence, ``look_time`` per view (its views numbered as the next look)."""
+        look = 1 + (self.view_log[-1].look if self.view_log else 0)
+        self.views += len(ex.views)
+        self.look_time += look_time * len(ex.views)
+        self.view_sigma = ex.sigma
+        self.view_log += [replace(v, look=look) for v in ex.views]
 
 
 @dataclass(frozen=True)
@@ -321,6 +363,7 @@ class ExecutionResult:
             "missed_by_world_model": self.missed,
             "num_contacts": len(self.contacts),
             "contacts": [c.to_json() for c in self.contacts],
+            "views": {s.object_id: s.views for s in self.steps},
             "steps": [
                 {
                     "object_id": s.object_id,
@@ -341,6 +384,9 @@ class ExecutionResult:
                     "end": s.end,
                     "reason": s.reason,
                     "contacts": [c.to_json() for c in s.contacts],
+                    "views": s.views,
+                    "view_sigma": num(s.view_sigma),
+                    "view_log": [v.to_json() for v in s.view_log],
                 }
                 for s in self.steps
             ],

@@ -4,11 +4,12 @@ The robot works through the plan against a *true* scene (the ground truth the wo
 only estimated):
 
 1. **Drive** to the step's base pose (:func:`~tableclear.execution.motion.planned_drive`).
-2. **Look** with the wrist camera at the object to grasp: its estimate is the true pose plus
-   noise much smaller than the external cameras' (``wrist_position_sigma``,
-   ``wrist_yaw_sigma_deg``; a box's yaw is kept within 90° of the world model's, as its
-   shape is symmetric; a cylinder's yaw is not observed). No true object within
-   ``wrist_gate`` of the estimate: the anchor was a false one, and it is dropped.
+2. **Look** with the wrist camera at the object to grasp: next-best views until the
+   position is certain enough (:mod:`~tableclear.execution.views`), each view measuring the
+   true position with noise much smaller than the external cameras' (``wrist_position_sigma``;
+   the yaw once, ``wrist_yaw_sigma_deg``; a box's yaw is kept within 90° of the world
+   model's, as its shape is symmetric; a cylinder's yaw is not observed). No measurement
+   within ``wrist_gate`` of the estimate: the anchor was a false one, and it is dropped.
 3. **Re-cost** the object's actions at the refined pose (:func:`refine_actions`). When the
    planned action is no longer possible from this base, or the DP over the remaining objects
    from this base beats the rest of the current plan by more than ``replan_threshold``,
@@ -60,6 +61,7 @@ from tableclear.execution.replan import (
     remaining_problem,
     sequence_cost,
 )
+from tableclear.execution.views import explore_scene
 from tableclear.geometry import FloatArray, planar_matrix, quat_to_matrix, wrap_angle, yaw_of_matrix
 from tableclear.pipeline import ScenePlan
 from tableclear.planning import Plan, solve
@@ -258,18 +260,23 @@ class _Executor:
         return rec
 
     def _look(self, n: int, step: StepRecord) -> tuple[str | None, FloatArray | None]:
-        """Wrist-camera estimate of object n: (true class, T_world_object) or (None, None)."""
+        """Wrist-camera estimate of object n by next-best views (:mod:`.views`): (true class,
+        T_world_object) or (None, None)."""
         p = self.p
-        self._hold(p.look_time, "look")
-        step.look_time += p.look_time
         tid = self.truth_of.get(self._id(n))
         believed = self.costs.scene.objects[self.costs.object_rows[n]]
-        if tid is None or tid not in self.true_pose:
+        gone = {self._id(m) for m in self.gone}
+        true = {k: (self.true_class[k], self._true_T(k)) for k in self.true_pose}
+        b_xy = np.asarray(believed.position[:2])
+        ex = explore_scene(self.believed, self._id(n), gone, true, tid, self.pose, p, self.r_wrist, self.lib, b_xy)  # fmt: skip
+        for v in ex.views:
+            self._hold(p.look_time, "look")
+            self._say(v.describe(step.object_id))
+        step.add_look(ex, p.look_time)
+        if ex.estimate is None or tid is None:
             return None, None
-        x, y, z, yaw = self.true_pose[tid]
-        est = np.array([x, y]) + self.r_wrist.normal(0.0, p.wrist_position_sigma, 2)
-        if float(np.hypot(*(est - np.asarray(believed.position[:2])))) > p.wrist_gate:
-            return None, None
+        z, yaw = (float(v) for v in self.true_pose[tid][2:])
+        est = ex.estimate
         cls = self.true_class[tid]
         b_yaw = yaw_of_matrix(quat_to_matrix(believed.orientation))
         if self.lib[cls].shape == "box":
@@ -286,6 +293,11 @@ class _Executor:
         step.class_name = cls
         step.refine_shift = float(np.hypot(*(est - np.asarray(believed.position[:2]))))
         return cls, T
+
+    def _true_T(self, tid: str) -> FloatArray:
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = self.true_rot[tid], self.true_pose[tid][:3]
+        return T
 
     def _pick_legs(self, a: ObjectActions, s: int, f: float, success: bool) -> list[ArmLeg | float]:
         assert a.q_pre is not None and a.q_grasp is not None and a.q_lift is not None
@@ -388,12 +400,9 @@ class _Executor:
         """Contacts of an attempt's legs with the true objects on the table (but its own)."""
         st = self.steps[n]
         objects = []
-        for tid, (x, y, z, _) in self.true_pose.items():
-            if tid == st.true_id:
-                continue
-            T = np.eye(4)
-            T[:3, :3], T[:3, 3] = self.true_rot[tid], (x, y, z)
-            objects.append((tid, self.true_class[tid], T))
+        for tid in self.true_pose:
+            if tid != st.true_id:
+                objects.append((tid, self.true_class[tid], self._true_T(tid)))
         g = next(g for g in self.lib[a.class_name].grasps if g.name == a.grasp[s])
         executed = pick_legs(legs, ok, t0)
         found = self.contact_checker.check(
