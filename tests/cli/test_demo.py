@@ -37,6 +37,7 @@ def test_demo_prints_every_stage(demo: tuple[subprocess.CompletedProcess[str], P
     assert proc.returncode == 0, proc.stderr
     for stage in ("1. world model", "2. costs", "3. plan", "4. execution", "planned against"):
         assert stage in proc.stdout
+    assert "wrist-camera views:" in proc.stdout and "wrist view of" in proc.stdout
 
 
 def test_demo_writes_valid_png_and_gif(demo: tuple[subprocess.CompletedProcess[str], Path]) -> None:
@@ -77,6 +78,21 @@ def test_report_numbers_are_consistent(demo: tuple[subprocess.CompletedProcess[s
     for a in ex["attempts"]:
         assert abs(a["executed"] - a["expected"]) <= rel * a["expected"] + 1e-6
     looks = sum(s["look_time"] for s in ex["steps"])
+    # Every view costs one look time; the report's view counts are the steps'.
+    look_time = ex["params"]["look_time"]
+    assert looks == pytest.approx(look_time * sum(s["views"] for s in ex["steps"]))
+    assert (
+        rep["views"]["per_object"]
+        == ex["views"]
+        == {s["object_id"]: s["views"] for s in ex["steps"]}
+    )
+    assert (
+        rep["views"]["count"]
+        == sum(ex["views"].values())
+        >= len(ex["steps"]) - len(ex["left_on_table"])
+    )
+    for s in ex["steps"]:
+        assert len(s["view_log"]) == s["views"]
     total = sum(d["executed"] for d in ex["drives"]) + sum(a["executed"] for a in ex["attempts"])
     assert ex["total_time"] == pytest.approx(total + looks, abs=1e-6)
     assert abs(ex["total_time"] - ex["modelled_time"]) <= rel * ex["modelled_time"] + 1e-6

@@ -79,7 +79,18 @@ def _world_model_table(truth: Scene, est: Scene) -> tuple[Table, list[dict[str, 
 
 def _execution_table(res: ExecutionResult) -> Table:
     t = Table(title="execution: planned against executed, s")
-    cols = ("object", "result", "tries", "nav", "run", "pick", "model", "run", "Δ mm")
+    cols = (
+        "object",
+        "result",
+        "tries",
+        "nav",
+        "run",
+        "pick",
+        "model",
+        "run",
+        "Δ mm",
+        "views",
+    )
     for col in cols:
         t.add_column(col, justify="left" if col in ("object", "result") else "right", no_wrap=True)
     for s in res.steps:
@@ -93,6 +104,7 @@ def _execution_table(res: ExecutionResult) -> Table:
             f"{s.expected_pick:.2f}",
             f"{s.executed_pick:.2f}",
             f"{1000 * s.refine_shift:.1f}" if math.isfinite(s.refine_shift) else "",
+            str(s.views),
         )
     return t
 
@@ -261,7 +273,8 @@ def demo_cmd(
     console.print(_execution_table(res))
     console.print(
         "nav: drives made for the object (plan in force, executed); pick: the plan's time, the "
-        "model's at the wrist camera's pose, executed; Δ: world model to wrist camera",
+        "model's at the wrist camera's pose, executed; Δ: world model to wrist camera; views: "
+        "wrist-camera views of all its looks",
         highlight=False,
     )
     dev = 100 * params.max_relative_deviation
@@ -280,6 +293,14 @@ def demo_cmd(
     console.print(
         f"executed = drives {drives:.2f} + picks {picks:.2f} + failed attempts {failed:.2f} + "
         f"wrist-camera looks {looks:.2f} s",
+        highlight=False,
+    )
+    n_views = sum(s.views for s in res.steps)
+    looked = [s for s in res.steps if s.views]
+    console.print(
+        f"wrist-camera views: {n_views} in all, {n_views / max(len(looked), 1):.2f} per object "
+        f"(next-best views until σ <= {1000 * params.view_sigma_threshold:.1f} mm or "
+        f"{params.max_views} views)",
         highlight=False,
     )
     contacts = res.contacts
@@ -323,6 +344,7 @@ def demo_cmd(
         "plan": sp.to_json(),
         "execution": res.to_json(),
         "contacts": {"count": len(contacts), "touched": touched},
+        "views": {"count": n_views, "per_object": {s.object_id: s.views for s in res.steps}},
         "wall_seconds": wall,
         "files": {k: v.name for k, v in files.items()},
     }

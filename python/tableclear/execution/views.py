@@ -24,7 +24,8 @@ table and the table itself, :func:`~tableclear.worldmodel.shapes.visible_fractio
 the unused candidate with the largest expected information gain (:func:`information_gain`)
 computed with the *believed* scene's visibility, simulates its measurement from the *true*
 scene, and fuses it (Kalman update, :func:`fuse`; a measurement that contradicts the
-estimate, :func:`consistent`, replaces it: the object was moved), until the largest standard deviation
+world model's estimate, :func:`consistent`, drops the prior for the measurements alone: the
+object was moved), until the largest standard deviation
 ``sqrt(lambda_max(P))`` is at most ``view_sigma_threshold``, ``max_views`` views were taken or
 no candidate adds information. Ties go to the view nearest the base direction, so that on an
 unoccluded table the first view is the one straight from the base: the single look the
@@ -75,7 +76,8 @@ SURFACE_GRID = 6
 CONSISTENCY_CHI2 = 13.816
 """99.9 % quantile of the chi-square distribution with 2 degrees of freedom: a measurement
 whose innovation ``nu^T (P + R)^-1 nu`` exceeds it contradicts the prior (the object is not
-where the world model put it, e.g. it was bumped), and the estimate restarts from it."""
+where the world model put it, e.g. it was bumped): the estimate restarts from the
+measurements alone."""
 GAIN_TOL = 1e-9
 """Least information gain (nats) for a view to count as adding information."""
 
@@ -208,8 +210,8 @@ def view_visibility(
 class ViewRecord:
     """One view taken: its azimuth (world and from the base direction, rad), the visible
     fraction the robot expected (believed scene) and got (true scene), whether it measured
-    the object (``restarted``: its measurement contradicted the estimate, which restarted from
-    it, :func:`consistent`), the expected gain (nats), the largest standard deviation after
+    the object (``restarted``: its measurement contradicted the world model's estimate, which
+    was dropped for the measurements so far, :func:`consistent`), the expected gain (nats), the largest standard deviation after
     it (m) and the covariance after it (``Pxx, Pxy, Pyy``, m²). ``look`` numbers the look sequences of the object (a retry looks again)."""
 
     look: int
@@ -242,11 +244,11 @@ class ViewRecord:
         """One line for the log."""
         seen = "measured" if self.measured else "no measurement"
         if self.restarted:
-            seen += " (far from the world model's estimate: restarted from it)"
+            seen += " (far from the world model's estimate: measurements only)"
         return (
-            f"wrist view of {object_id} at {np.degrees(self.offset):+.0f}° from the base "
-            f"direction: visible {self.visible:.2f} (expected {self.planned_visible:.2f}), "
-            f"{seen}, σ {1000 * self.sigma:.2f} mm"
+            f"wrist view of {object_id} at {np.degrees(self.offset):+.0f}°: visible "
+            f"{self.visible:.2f} (expected {self.planned_visible:.2f}), {seen}, "
+            f"σ {1000 * self.sigma:.2f} mm"
         )
 
 
@@ -318,7 +320,8 @@ def explore(
     true_xy = None if true_target is None else np.asarray(truth[true_target][1])[:2, 3]
     used: set[int] = set()
     taken: list[ViewRecord] = []
-    measured = False
+    measured, with_prior = False, True
+    seen: list[tuple[FloatArray, FloatArray]] = []
     while len(taken) < p.max_views and len(used) < len(views):
         gains = []
         for i, v in enumerate(views):
@@ -348,10 +351,14 @@ def explore(
             z = true_xy + np.array([[c, -s], [s, c]]) @ (scale * rng.normal(0.0, 1.0, 2))
             if float(np.hypot(*(z - gate))) <= p.wrist_gate:
                 R = measurement_covariance(v.azimuth, sigma_depth, sigma_lat, visible)
-                if consistent(x, P, z, R):
-                    x, P = fuse(x, P, z, R)
+                seen.append((z, R))
+                if with_prior and not consistent(x, P, z, R):
+                    # The world model's estimate is wrong: the measurements alone from here.
+                    x, P, with_prior, restarted = z.copy(), R.copy(), False, True
+                    for z_k, R_k in seen[:-1]:
+                        x, P = fuse(x, P, z_k, R_k)
                 else:
-                    x, P, restarted = z.copy(), R.copy(), True
+                    x, P = fuse(x, P, z, R)
                 got = measured = True
         taken.append(
             ViewRecord(
