@@ -111,7 +111,7 @@ def plot_plan(sp: ScenePlan, path: str | Path) -> Path:
     p = sp.plan
     ax.set_title(
         f"{p.method}: {p.cost:.1f} s ({'optimal' if p.optimal else 'not proven optimal'}), "
-        f"{len(sp.steps)} objects from {len(used)} base poses"
+        f"{len(sp.steps)} objects from {len(used)} base pose{'' if len(used) == 1 else 's'}"
     )
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
