@@ -104,8 +104,8 @@ def costs_cmd(
         blocked = sum(1 for b in costs.action_blockers if b)
         console.print(
             f"{blocked} of {len(costs.action_time)} actions have blockers (objects to remove "
-            f"first); {costs.collisions['excluded']} candidate picks excluded (their motion "
-            f"hits the table, the base or the arm); objects grown by {margin * 100:g} cm",
+            f"first); {costs.collisions['picks_checked']} picks checked against the objects, "
+            f"grown by {margin * 100:g} cm",
             highlight=False,
         )
     secs = costs.seconds

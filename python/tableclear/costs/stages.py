@@ -270,7 +270,10 @@ def unreachable_reason(
     if sum(reach.cands[i].n_kinematic for i in mine) == 0:
         return "no IK branch reaches its grasp, pre-grasp and lift poses smoothly"
     if sum(len(reach.cands[i].time) for i in mine) == 0:
-        return "every arm configuration that reaches it collides with the table or the base"
+        return (
+            "every arm configuration that reaches it collides with the table or the base "
+            "(with the whole-pick sweep: or its motion hits them or the arm itself)"
+        )
     return (
         "blocked by obstacles: every base pose that reaches it is outside the room, "
         "hits an obstacle or cannot be driven to"
