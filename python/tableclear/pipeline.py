@@ -41,6 +41,9 @@ class PlannedStep:
         Planned navigation time to reach ``base`` and pick time, s.
     action
         Index of the action in the problem.
+    after
+        Ids of the objects this grasp's motion would hit: they are grasped before it (its
+        blockers; empty when nothing stands in its way).
     """
 
     object_id: str
@@ -51,6 +54,7 @@ class PlannedStep:
     nav: float
     pick: float
     action: int
+    after: tuple[str, ...] = ()
 
 
 @dataclass
@@ -79,6 +83,12 @@ class ScenePlan:
                     s.nav,
                     s.grasp,
                     s.action,
+                    tuple(
+                        self.scene.objects[self.costs.object_rows[b]].id
+                        for b in self.costs.action_blockers[s.action]
+                    )
+                    if self.costs.action_blockers
+                    else (),
                 )
             )
         return out
@@ -107,6 +117,7 @@ class ScenePlan:
                 "q": list(s.q),
                 "nav": s.nav,
                 "pick": s.pick,
+                **({"after": list(s.after)} if s.after else {}),
             }
             for s in self.steps
         ]

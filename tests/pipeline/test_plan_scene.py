@@ -104,3 +104,14 @@ def test_objects_blocking_each_other_are_left_with_their_reasons() -> None:
     assert "hits mug-2" in left["mug-1"] and "hits mug-1" in left["mug-2"]
     assert len(sp.steps) + len(left) + len(sp.unreachable) == len(scene.objects)
     assert {x["object_id"] for x in sp.to_json()["left_ids"]} == set(left)
+
+
+def test_each_step_comes_after_the_objects_its_motion_would_hit() -> None:
+    sp = plan_scene(random_scene(0, 8, clutter="dense"))
+    done: set[str] = set()
+    for s in sp.steps:
+        assert set(s.after) <= done, (s.object_id, s.after)
+        done.add(s.object_id)
+    assert any(s.after for s in sp.steps), "no step had blockers: nothing was tested"
+    steps = sp.to_json()["steps"]
+    assert [tuple(x.get("after", [])) for x in steps] == [s.after for s in sp.steps]

@@ -35,8 +35,14 @@ from tableclear.scene import load_scene
 def render_scene_plan(sp: ScenePlan, out: Console, title: str) -> None:
     """Print a scene plan: one row per grasp, with its base pose, grasp and times."""
     t = Table(title=title)
-    for col in ("#", "object", "base x y yaw", "grasp", "nav s", "pick s", "t s"):
-        t.add_column(col, justify="left" if col in ("object", "grasp") else "right", no_wrap=True)
+    cols = ["#", "object", "base x y yaw", "grasp", "nav s", "pick s", "t s"]
+    blocked = any(s.after for s in sp.steps)
+    if blocked:
+        cols.append("after")
+    for col in cols:
+        t.add_column(
+            col, justify="left" if col in ("object", "grasp", "after") else "right", no_wrap=True
+        )
     elapsed = 0.0
     for i, s in enumerate(sp.steps, 1):
         elapsed += s.nav + s.pick
@@ -49,8 +55,11 @@ def render_scene_plan(sp: ScenePlan, out: Console, title: str) -> None:
             f"{s.nav:.2f}",
             f"{s.pick:.2f}",
             f"{elapsed:.2f}",
+            *([", ".join(s.after)] if blocked else []),
         )
     out.print(t)
+    if blocked:
+        out.print("after: the objects a grasp's motion would hit, so they are grasped before it")
     p = sp.plan
     proof = "optimal (proven)" if p.optimal else f"gap ≤ {100 * p.gap:.2f} %"
     out.print(
