@@ -8,112 +8,13 @@ use super::shapes::{
 };
 use super::shapes::{Shape, Vec3};
 use crate::kinematics::{mul, Affine, UrDh};
-use crate::reachability::{dh_frames, ALPHA_COS_SIN};
+use crate::reachability::dh_frames;
 
-/// Most capsules a robot may have (the fixed-size per-configuration buffers).
-pub const MAX_CAPSULES: usize = 16;
+mod bound;
+mod model;
 
-/// One capsule: a segment `a`-`b` in DH frame `frame` (0 = arm base .. 6 = flange) and a
-/// radius; `vs_base` says whether it is checked against the mobile base's box.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Body {
-    pub frame: usize,
-    pub a: Vec3,
-    pub b: Vec3,
-    pub radius: f64,
-    pub vs_base: bool,
-}
-
-/// A carried object: a box with centre pose `t_flange_box` in the flange frame (frame 6).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Payload {
-    pub t_flange_box: Affine,
-    pub half: Vec3,
-}
-
-/// An obstacle: a primitive with its centre pose `t_world` and a margin by which it is grown.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Obstacle {
-    pub t_world: Affine,
-    pub shape: Shape,
-    pub margin: f64,
-}
-
-/// The robot part, fixed for a batch.
-#[derive(Clone, Debug)]
-pub struct Robot {
-    pub dh: UrDh,
-    /// Capsules with the gripper open.
-    pub open: Vec<Body>,
-    /// Capsule index pairs checked for self-collision.
-    pub self_pairs: Vec<(usize, usize)>,
-    /// Pose of the mobile base's body box (its centre) in the arm base frame.
-    pub t_arm_basebox: Affine,
-    pub base_half: Vec3,
-}
-
-/// The world part: fixed obstacles (a hit excludes the action) and objects (a hit records
-/// the object as a blocker).
-#[derive(Clone, Copy, Debug)]
-pub struct Scene<'a> {
-    pub fixed: &'a [Obstacle],
-    pub objects: &'a [Obstacle],
-}
-
-/// Which bodies move along a leg.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LegMode {
-    /// Open-gripper capsules.
-    Open,
-    /// Closed-gripper capsules.
-    Closed,
-    /// Closed-gripper capsules and the payload.
-    Carrying,
-}
-
-/// Why an action is excluded (the codes of the Python API).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u8)]
-pub enum Excluded {
-    Free = 0,
-    Fixed = 1,
-    Base = 2,
-    SelfCollision = 3,
-}
-
-/// One straight joint segment with its mode.
-#[derive(Clone, Copy, Debug)]
-pub struct Leg {
-    pub qa: [f64; 6],
-    pub qb: [f64; 6],
-    pub mode: LegMode,
-}
-
-/// One pick: arm base pose, waypoints, closed capsules, grasped object, payload.
-#[derive(Clone, Debug)]
-pub struct PickInput {
-    pub t_world_arm: Affine,
-    pub home: [f64; 6],
-    pub q_pre: [f64; 6],
-    pub q_grasp: [f64; 6],
-    pub q_lift: [f64; 6],
-    pub q_tray: [f64; 6],
-    pub closed: Vec<Body>,
-    /// Index of the grasped object (skipped), if any.
-    pub skip: Option<usize>,
-    pub payload: Option<Payload>,
-}
-
-/// The result of one action or segment.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Verdict {
-    pub excluded: Excluded,
-    /// Per object, whether it is hit (all false when the action is excluded: the check stops
-    /// at the first exclusion, so hits found before it would be incomplete).
-    pub hits: Vec<bool>,
-    /// Configurations whose geometry was computed.
-    pub configs: u64,
-}
+use bound::{norm3, rho};
+pub use model::*;
 
 /// An obstacle placed in the arm base frame.
 #[derive(Clone, Copy, Debug)]
@@ -183,45 +84,6 @@ struct Ctx<'a> {
     /// the contacts of a motion that also hits the table, the base or itself).
     full: bool,
     excluded: std::cell::Cell<Option<Excluded>>,
-}
-
-/// Per joint (0-based `k`), a bound of the distance from joint `k`'s axis of every point
-/// whose convex hull is a body fixed in DH frame `frame` (see the module comment): zero for
-/// `k >= frame`; for the joint that drives the frame (`k = frame - 1`) the exact largest
-/// distance of the points from that axis, which is a fixed line in the frame; otherwise
-/// `|a_k| + sum_{m > k, m < frame} hypot(a_m, d_m) + max |p|`.
-fn rho(dh: &UrDh, frame: usize, pts: &[Vec3]) -> [f64; 6] {
-    let a = [0.0, dh.a2, dh.a3, 0.0, 0.0, 0.0];
-    let d = [dh.d1, 0.0, 0.0, dh.d4, dh.d5, dh.d6];
-    let links: [f64; 6] = std::array::from_fn(|m| f64::hypot(a[m], d[m]));
-    let pn = pts.iter().map(|&p| norm3(p)).fold(0.0, f64::max);
-    let mut out = [0.0; 6];
-    for k in 0..frame {
-        out[k] = a[k].abs() + links[k + 1..frame].iter().sum::<f64>() + pn;
-    }
-    if frame > 0 {
-        // Joint `frame - 1` turns about z of the frame before the static part
-        // S = Tz(d) Tx(a) Rx(alpha) of the link; in frame coordinates that axis is the line
-        // through S^-1 (0, 0, 0) along S^-1 z.
-        let k = frame - 1;
-        let (ca, sa) = ALPHA_COS_SIN[k];
-        let o = [-a[k], -d[k] * sa, -d[k] * ca];
-        let u = [0.0, sa, ca];
-        let exact = pts
-            .iter()
-            .map(|&p| {
-                let w = sub(p, o);
-                let t = dot(w, u);
-                norm3([w[0] - t * u[0], w[1] - t * u[1], w[2] - t * u[2]])
-            })
-            .fold(0.0, f64::max);
-        out[k] = out[k].min(exact);
-    }
-    out
-}
-
-fn norm3(v: Vec3) -> f64 {
-    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
 impl<'a> Ctx<'a> {
