@@ -314,13 +314,32 @@ class PickChecker:
         return out
 
     @staticmethod
-    def _fixed(
-        fixed: Sequence[tuple[FloatArray, FloatArray]], margin: float
-    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    def _obstacle_args(
+        fixed: Sequence[tuple[FloatArray, FloatArray]],
+        margin: float,
+        objects: ObjectObstacles,
+    ) -> tuple[
+        FloatArray,
+        FloatArray,
+        FloatArray,
+        FloatArray,
+        npt.NDArray[np.uint8],
+        FloatArray,
+        FloatArray,
+    ]:
+        """The seven obstacle arrays both core calls take: fixed boxes (poses, half
+        extents, margins), then the objects (poses, kinds, sizes, margins)."""
         n = len(fixed)
-        T = np.asarray([t for t, _ in fixed], dtype=np.float64).reshape(n, 4, 4)
-        h = np.asarray([h for _, h in fixed], dtype=np.float64).reshape(n, 3)
-        return T, h, np.full(n, float(margin))
+        f = np.ascontiguousarray
+        return (
+            f(np.asarray([t for t, _ in fixed], dtype=np.float64).reshape(n, 4, 4)),
+            f(np.asarray([h for _, h in fixed], dtype=np.float64).reshape(n, 3)),
+            np.full(n, float(margin)),
+            f(objects.T_world_centre),
+            f(objects.kind),
+            f(objects.size),
+            f(objects.margin),
+        )
 
     def check(
         self,
@@ -365,7 +384,6 @@ class PickChecker:
             motions that also hit the table, the base or the arm itself).
         """
         a = len(np.atleast_1d(skip))
-        fT, fh, fm = self._fixed(fixed, fixed_margin)
         f = np.ascontiguousarray
         w = np.broadcast_to(np.asarray(grasp_width, dtype=np.float64), (a,))
         out = self.core.pick_collisions(
@@ -379,13 +397,7 @@ class PickChecker:
             f(skip, dtype=np.int64).reshape(a),
             f(payload_T_flange, dtype=np.float64).reshape(a, 4, 4),
             f(payload_half, dtype=np.float64).reshape(a, 3),
-            f(fT),
-            f(fh),
-            f(fm),
-            f(objects.T_world_centre),
-            f(objects.kind),
-            f(objects.size),
-            f(objects.margin),
+            *self._obstacle_args(fixed, fixed_margin, objects),
             resolution=self.resolution,
             full=full,
         )
@@ -441,7 +453,6 @@ class PickChecker:
             if (md == 2).any():
                 raise ValueError("mode 2 (carrying) needs a payload")
             payload = (np.eye(4), np.zeros(3))
-        fT, fh, fm = self._fixed(fixed, fixed_margin)
         f = np.ascontiguousarray
         out = self.core.segments_collisions(
             f(T_world_arm, dtype=np.float64),
@@ -450,13 +461,7 @@ class PickChecker:
             f(self.closed_capsules(grasp_width)[0]),
             f(payload[0], dtype=np.float64),
             f(payload[1], dtype=np.float64),
-            f(fT),
-            f(fh),
-            f(fm),
-            f(objects.T_world_centre),
-            f(objects.kind),
-            f(objects.size),
-            f(objects.margin),
+            *self._obstacle_args(fixed, fixed_margin, objects),
             resolution=self.resolution,
             full=full,
         )
