@@ -22,7 +22,6 @@ import json
 import math
 import time
 from collections.abc import Callable
-from concurrent.futures import as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,7 +32,7 @@ from tableclear._io import atomic_write_text
 from tableclear.costs.collisions import plan_contacts, plan_motions
 from tableclear.costs.problem import CostModel, compute_costs, to_problem
 from tableclear.errors import UserInputError
-from tableclear.experiments.paper import csv_text, describe, make_executor, scene_seed
+from tableclear.experiments.paper import csv_text, describe, run_tasks, scene_seed
 from tableclear.planning import Plan, check_plan, solve
 from tableclear.reachability.cache import NpzCache
 from tableclear.reachability.candidates import grid_problems
@@ -215,17 +214,7 @@ def run_clutter(
     t0 = time.perf_counter()
     tasks = [ClutterTask(i, scene_seed(seed, i), n_objects, lam, phi_deg) for i in range(n_scenes)]
     report = ClutterReport(n_scenes, n_objects, seed, lam, phi_deg, jobs)
-    ex = make_executor(jobs)
-    try:
-        futures = {ex.submit(run_scene, t): i for i, t in enumerate(tasks)}
-        done: list[ClutterScene | None] = [None] * len(tasks)
-        for fut in as_completed(futures):
-            done[futures[fut]] = res = fut.result()
-            if on_done is not None:
-                on_done(res)
-    finally:
-        ex.shutdown(cancel_futures=True)
-    report.scenes = [s for s in done if s is not None]
+    report.scenes = run_tasks(tasks, jobs, on_done=on_done, fn=run_scene)
     report.wall_time_s = time.perf_counter() - t0
     return report
 

@@ -80,6 +80,7 @@ def _dp_within(dp: float | FloatArray, baseline: float | FloatArray) -> bool:
 
 
 T = TypeVar("T")
+R = TypeVar("R")
 
 
 # -- one scene ---------------------------------------------------------------------------
@@ -245,17 +246,20 @@ def make_executor(jobs: int) -> Executor:
 
 
 def run_tasks(
-    tasks: Sequence[SceneTask],
+    tasks: Sequence[Any],
     jobs: int = 1,
     executor: Executor | None = None,
-    on_done: Callable[[SceneResult], None] | None = None,
-) -> list[SceneResult]:
-    """Run ``tasks`` on ``executor`` (default :func:`make_executor`), results in task order."""
+    on_done: Callable[[R], None] | None = None,
+    fn: Callable[[Any], R] = run_scene,  # type: ignore[assignment]
+) -> list[R]:
+    """Run ``fn`` (default :func:`run_scene`, module level so that process pools can pickle
+    it) on every task on ``executor`` (default :func:`make_executor`), results in task
+    order."""
     own = executor is None
     ex = make_executor(jobs) if executor is None else executor
     try:
-        futures = {ex.submit(run_scene, t): i for i, t in enumerate(tasks)}
-        out: list[SceneResult | None] = [None] * len(tasks)
+        futures = {ex.submit(fn, t): i for i, t in enumerate(tasks)}
+        out: list[R | None] = [None] * len(tasks)
         for fut in as_completed(futures):
             res = fut.result()
             out[futures[fut]] = res
