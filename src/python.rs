@@ -235,6 +235,7 @@ impl SolverProblem {
                 base: idx(base[i], "base")?,
                 cost: cost[i],
                 blockers: blockers.get(i).cloned().unwrap_or_default(),
+                load: 1,
             });
         }
         let end = end_nav.map(|e| e.as_array().to_vec());
@@ -354,6 +355,8 @@ fn solution_dict<'py>(py: Python<'py>, s: &Solution) -> PyResult<Bound<'py, PyDi
     st.set_item("leaves", x.leaves)?;
     let d = PyDict::new(py);
     d.set_item("sequence", s.sequence.clone())?;
+    let unloads: Vec<[usize; 2]> = s.unloads.iter().map(|&(a, b)| [a, b]).collect();
+    d.set_item("unloads", unloads)?;
     d.set_item("cost", s.cost)?;
     d.set_item("optimal", s.optimal)?;
     d.set_item("lower_bound", s.lower_bound)?;

@@ -5,6 +5,13 @@
 //! blockers are not all grasped are skipped; the objects it never manages to grasp on any
 //! branch are exactly the unclearable ones, found without the closure the other solvers
 //! share.
+//!
+//! With a tray, every full sequence is tried with every placement of drop-off visits:
+//! each gap between two grasps gets no visit or a visit to any drop-off, and with
+//! drop-offs the job closes with a visit to any of them; placements that overfill the
+//! tray are skipped. Costs are summed here from the raw rows, not from [`Legs`].
+//!
+//! [`Legs`]: super::constraints::Legs
 
 use super::{Problem, Solution, SolveError, Stats};
 
@@ -13,6 +20,7 @@ struct Search<'a> {
     by_object: Vec<Vec<usize>>,
     stack: Vec<usize>,
     best: Vec<usize>,
+    best_visits: Vec<(usize, usize)>,
     best_cost: f64,
     leaves: u64,
     /// Objects grasped on at least one branch (a bitmask).
@@ -23,15 +31,20 @@ impl Search<'_> {
     fn go(&mut self, done: u64, at: Option<usize>, cost: f64) {
         let n = self.p.num_objects;
         if self.stack.len() == n {
-            self.leaves += 1;
-            let total = cost
-                + match (&self.p.end_nav, at) {
-                    (Some(e), Some(b)) => e[b],
-                    _ => 0.0,
-                };
-            if total < self.best_cost {
-                self.best_cost = total;
-                self.best.clone_from(&self.stack);
+            if self.p.tray.is_plain() || n == 0 {
+                self.leaves += 1;
+                let total = cost
+                    + match (&self.p.end_nav, at) {
+                        (Some(e), Some(b)) => e[b],
+                        _ => 0.0,
+                    };
+                if total < self.best_cost {
+                    self.best_cost = total;
+                    self.best.clone_from(&self.stack);
+                }
+            } else {
+                let mut visits = Vec::new();
+                self.place(1, &mut visits);
             }
             return;
         }
@@ -59,13 +72,90 @@ impl Search<'_> {
     }
 }
 
+impl Search<'_> {
+    // Choose the visit after `after` grasps (none, or each drop-off), then the next gap.
+    fn place(&mut self, after: usize, visits: &mut Vec<(usize, usize)>) {
+        let n = self.stack.len();
+        let d = self.p.tray.dropoffs.len();
+        if after == n {
+            if d == 0 {
+                self.leaf(visits);
+            }
+            for dd in 0..d {
+                visits.push((n, dd));
+                self.leaf(visits);
+                visits.pop();
+            }
+            return;
+        }
+        self.place(after + 1, visits);
+        for dd in 0..d {
+            visits.push((after, dd));
+            self.place(after + 1, visits);
+            visits.pop();
+        }
+    }
+
+    // Score one full sequence with one placement of visits.
+    fn leaf(&mut self, visits: &[(usize, usize)]) {
+        self.leaves += 1;
+        let p = self.p;
+        let drop = &p.tray.dropoffs;
+        let cap = p.tray.capacity.map_or(u64::MAX, u64::from);
+        let visit_after = |i: usize| visits.iter().find(|v| v.0 == i).map(|v| v.1);
+        let (mut cost, mut load) = (0.0, 0u64);
+        for (i, &ai) in self.stack.iter().enumerate() {
+            let a = &p.actions[ai];
+            if i == 0 {
+                cost += p.start_nav[a.base];
+            } else {
+                let prev = p.actions[self.stack[i - 1]].base;
+                match visit_after(i) {
+                    Some(dd) => {
+                        let x = &drop[dd];
+                        cost += x.to_nav[prev] + x.unload + x.from_nav[a.base];
+                        load = 0;
+                    }
+                    None => cost += p.nav(prev, a.base),
+                }
+            }
+            cost += a.cost;
+            load += u64::from(a.load);
+            if load > cap {
+                return;
+            }
+        }
+        if let Some(&last) = self.stack.last() {
+            let b = p.actions[last].base;
+            cost += match (visit_after(self.stack.len()), &p.end_nav) {
+                (Some(dd), _) => drop[dd].to_nav[b] + drop[dd].unload,
+                (None, Some(e)) => e[b],
+                (None, None) => 0.0,
+            };
+        }
+        if cost < self.best_cost {
+            self.best_cost = cost;
+            self.best.clone_from(&self.stack);
+            self.best_visits = visits.to_vec();
+        }
+    }
+}
+
 /// Number of leaves the enumeration visits: `N! * Π (actions of each object)`.
 pub fn leaf_count(p: &Problem) -> f64 {
     let mut per = vec![0f64; p.num_objects];
     for a in &p.actions {
         per[a.object] += 1.0;
     }
-    (1..=p.num_objects).map(|i| i as f64).product::<f64>() * per.iter().product::<f64>()
+    let d = p.tray.dropoffs.len() as f64;
+    let placements = if p.num_objects == 0 {
+        1.0
+    } else {
+        (d + 1.0).powi(p.num_objects as i32 - 1) * d.max(1.0)
+    };
+    (1..=p.num_objects).map(|i| i as f64).product::<f64>()
+        * per.iter().product::<f64>()
+        * placements
 }
 
 /// Enumerate everything; refuses when more than `max_leaves` leaves would be visited.
@@ -86,6 +176,7 @@ pub fn solve(p: &Problem, max_leaves: f64) -> Result<Solution, SolveError> {
         by_object,
         stack: Vec::new(),
         best: Vec::new(),
+        best_visits: Vec::new(),
         best_cost: f64::INFINITY,
         leaves: 0,
         reached: 0,
@@ -97,8 +188,13 @@ pub fn solve(p: &Problem, max_leaves: f64) -> Result<Solution, SolveError> {
     if !missing.is_empty() {
         return Err(SolveError::Unclearable(missing));
     }
+    if s.best_cost == f64::INFINITY {
+        let need = p.load_range().0;
+        return Err(SolveError::Infeasible(p.tray.infeasible(need)));
+    }
     Ok(Solution {
         sequence: s.best,
+        unloads: s.best_visits,
         cost: s.best_cost,
         optimal: true,
         lower_bound: s.best_cost,

@@ -6,9 +6,14 @@
 //! grasp at that base, in ascending object index, and repeat at that base while those
 //! grasps unlock more; then move on. Ties go to the lowest base index, so it is
 //! deterministic. Without blockers this is exactly the paper's greedy.
+//!
+//! With a tray, the order is the same and the drop-off visits follow the simple policy
+//! of [`crate::solver::constraints::Legs::nearest_policy`]: when the next object no
+//! longer fits, first go to the drop-off nearest to the current base; finish with the
+//! cheapest final visit.
 
 use super::constraints::Grasped;
-use super::{check_clearable, unproven, Compact, Problem, Solution, SolveError};
+use super::{check_clearable, unproven, unproven_with, Compact, Problem, Solution, SolveError};
 
 /// The cheapest allowed option among options `lo..hi` of object `n` (first of equal ones).
 fn cheapest_allowed(c: &Compact, (n, lo, hi): Here, done: &Grasped) -> Option<usize> {
@@ -82,11 +87,32 @@ pub fn baseline_compact(c: &Compact) -> Vec<(usize, usize)> {
     }
 }
 
+/// The baseline, with the lightest options instead when its choice overfills a tray
+/// that has no drop-off (the start of local search and the DP's incumbent).
+pub fn feasible_start(c: &Compact) -> Vec<(usize, usize)> {
+    let seq = baseline_compact(c);
+    if c.legs.is_some() && !c.cost_of(&seq).is_finite() {
+        return super::lightest(c, &seq);
+    }
+    seq
+}
+
 /// Run the baseline; the lower bound reported is the static root bound.
 pub fn solve(p: &Problem) -> Result<Solution, SolveError> {
     let c = Compact::new(p);
     check_clearable(&c)?;
-    Ok(unproven(&c, &baseline_compact(&c)))
+    let seq = baseline_compact(&c);
+    match &c.legs {
+        Some(l) if l.d > 0 => {
+            let steps = c.steps(&seq);
+            let visits = l.nearest_policy(&steps);
+            let cost = l
+                .cost_with(&c.start, &c.nav, &steps, &visits)
+                .expect("the policy never overfills the tray");
+            unproven_with(&c, &seq, visits, cost)
+        }
+        _ => unproven(&c, &seq),
+    }
 }
 
 #[cfg(test)]

@@ -7,6 +7,11 @@
 //! among the objects earlier in the order, and a move that makes the order infeasible
 //! costs +inf ([`Compact::cost_of`]), so it is never accepted: a feasible start stays
 //! feasible.
+//!
+//! Tray: every order stays a plan (a visit can always empty the tray, and without
+//! drop-offs a too-heavy choice of options costs +inf); moves are scored by
+//! [`Compact::cost_of`], which places the drop-off visits optimally for the order. The
+//! option re-choice runs on the relaxation ([`Compact::relaxed`]) and is re-scored with it before being accepted.
 
 use super::constraints::Grasped;
 use super::{check_clearable, heuristic, unproven, Compact, Problem, Solution, SolveError};
@@ -125,9 +130,13 @@ fn improve_order(c: &Compact, seq: &mut Vec<(usize, usize)>, cost: &mut f64) -> 
 pub fn improve(c: &Compact, seq: &[(usize, usize)], max_rounds: usize) -> Vec<(usize, usize)> {
     let mut seq = seq.to_vec();
     let mut cost = c.cost_of(&seq);
+    let relaxed = c.relaxed();
     for _ in 0..max_rounds {
         let order: Vec<usize> = seq.iter().map(|x| x.0).collect();
-        let (s, t) = best_options(c, &order);
+        let (s, mut t) = best_options(&relaxed, &order);
+        if c.legs.is_some() {
+            t = c.cost_of(&s);
+        }
         if t < cost {
             (seq, cost) = (s, t);
         }
@@ -142,10 +151,10 @@ pub fn improve(c: &Compact, seq: &[(usize, usize)], max_rounds: usize) -> Vec<(u
 pub fn solve(p: &Problem) -> Result<Solution, SolveError> {
     let c = Compact::new(p);
     check_clearable(&c)?;
-    Ok(unproven(
+    unproven(
         &c,
-        &improve(&c, &heuristic::baseline_compact(&c), DEFAULT_ROUNDS),
-    ))
+        &improve(&c, &heuristic::feasible_start(&c), DEFAULT_ROUNDS),
+    )
 }
 
 #[cfg(test)]

@@ -22,6 +22,7 @@ pub(crate) mod testutil;
 
 use std::fmt;
 
+pub use constraints::{Dropoff, Tray};
 pub use problem::{Action, Compact, Problem, ProblemError};
 
 /// Counters reported with a solution (they end up in the plan's `stats`).
@@ -59,6 +60,9 @@ pub struct Stats {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Solution {
     pub sequence: Vec<usize>,
+    /// Drop-off visits `(after, dropoff)`: `after` grasps are done before the visit
+    /// (1..=N, increasing; with drop-offs the last has `after = N`). Empty without a tray.
+    pub unloads: Vec<(usize, usize)>,
     pub cost: f64,
     /// True only when the search proved that no cheaper plan exists.
     pub optimal: bool,
@@ -84,6 +88,8 @@ pub enum SolveError {
     /// These objects (ascending) cannot be grasped by any plan: every action of each waits
     /// on a blocker that cannot be grasped first (a cycle, or a chain ending in one).
     Unclearable(Vec<usize>),
+    /// No plan fits the tray (the message names capacity and needed load).
+    Infeasible(String),
 }
 
 fn gib(b: u64) -> f64 {
@@ -106,7 +112,7 @@ impl fmt::Display for SolveError {
                 gib(*needed),
                 gib(*budget)
             ),
-            SolveError::TooLarge(m) => f.write_str(m),
+            SolveError::TooLarge(m) | SolveError::Infeasible(m) => f.write_str(m),
             SolveError::Invalid(e) => write!(f, "{e}"),
             SolveError::Unclearable(objs) => {
                 let list: Vec<String> = objs.iter().map(|o| o.to_string()).collect();
@@ -131,14 +137,27 @@ impl From<ProblemError> for SolveError {
     }
 }
 
-/// Refuse a problem in which some object cannot be cleared.
+/// Refuse a problem in which some object cannot be cleared, or whose objects cannot fit
+/// on the tray when there is no drop-off.
 pub(crate) fn check_clearable(c: &Compact) -> Result<(), SolveError> {
     let left = c.unclearable();
-    if left.is_empty() {
-        Ok(())
-    } else {
-        Err(SolveError::Unclearable(left))
+    if !left.is_empty() {
+        return Err(SolveError::Unclearable(left));
     }
+    if let Some(l) = c.legs.as_ref().filter(|l| l.d == 0) {
+        let cap = l.capacity().unwrap_or(u32::MAX);
+        let need: u64 = c
+            .loads
+            .iter()
+            .map(|w| u64::from(w.iter().copied().min().unwrap_or(0)))
+            .sum();
+        if need > u64::from(cap) {
+            return Err(SolveError::Infeasible(constraints::capacity::infeasible(
+                cap, need,
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Convert a compact `(object, option)` sequence into original action indices.
@@ -146,12 +165,58 @@ pub(crate) fn to_actions(c: &Compact, seq: &[(usize, usize)]) -> Vec<usize> {
     seq.iter().map(|&(n, o)| c.options[n][o].2).collect()
 }
 
-/// A heuristic's answer: the sequence's cost, not proven optimal, with the static root bound.
-pub(crate) fn unproven(c: &Compact, seq: &[(usize, usize)]) -> Solution {
-    let cost = c.cost_of(seq);
-    let lb = bounds::Bounds::new(c).root().min(cost);
-    Solution {
+/// A heuristic's answer: the sequence's cost (with its optimal drop-off visits), not
+/// proven optimal, with the static root bound.
+pub(crate) fn unproven(c: &Compact, seq: &[(usize, usize)]) -> Result<Solution, SolveError> {
+    let (mut cost, mut unloads) = c.placed(seq);
+    if !cost.is_finite() {
+        // Without drop-offs the cheapest options may not fit: try the lightest ones.
+        let light = lightest(c, seq);
+        (cost, unloads) = c.placed(&light);
+        if cost.is_finite() {
+            return unproven_with(c, &light, unloads, cost);
+        }
+    }
+    unproven_with(c, seq, unloads, cost)
+}
+
+/// The same order with, per object, its lightest allowed option (cheapest of those).
+pub(crate) fn lightest(c: &Compact, seq: &[(usize, usize)]) -> Vec<(usize, usize)> {
+    let mut done = constraints::Grasped::new(c.n);
+    let mut out = Vec::with_capacity(seq.len());
+    for &(n, o) in seq {
+        let best = (0..c.options[n].len())
+            .filter(|&x| c.allowed(n, x, &done))
+            .min_by(|&x, &y| {
+                (c.loads[n][x], c.options[n][x].1)
+                    .partial_cmp(&(c.loads[n][y], c.options[n][y].1))
+                    .expect("finite costs")
+            })
+            .unwrap_or(o);
+        done.insert(n);
+        out.push((n, best));
+    }
+    out
+}
+
+/// [`unproven`] with explicit visits and their cost.
+pub(crate) fn unproven_with(
+    c: &Compact,
+    seq: &[(usize, usize)],
+    unloads: Vec<(usize, usize)>,
+    cost: f64,
+) -> Result<Solution, SolveError> {
+    if !cost.is_finite() {
+        return Err(SolveError::Infeasible(
+            "infeasible: this heuristic found no plan whose loads fit the tray (there is no \
+             drop-off); use method 'dp'"
+                .into(),
+        ));
+    }
+    let lb = bounds::Bounds::new(&c.relaxed()).root().min(cost);
+    Ok(Solution {
         sequence: to_actions(c, seq),
+        unloads,
         cost,
         optimal: false,
         lower_bound: lb,
@@ -160,5 +225,5 @@ pub(crate) fn unproven(c: &Compact, seq: &[(usize, usize)]) -> Solution {
             root_lower_bound: lb,
             ..Stats::default()
         },
-    }
+    })
 }

@@ -9,6 +9,7 @@
 use std::fmt;
 
 use super::constraints::blockers::dominates;
+use super::constraints::capacity::{Legs, Tray};
 use super::constraints::{self, Blockers, Grasped};
 
 /// One way of grasping an object: stand at `base`, spend `cost` seconds, once every
@@ -20,6 +21,8 @@ pub struct Action {
     pub cost: f64,
     /// Objects that must all have been grasped before this action (never `object`).
     pub blockers: Vec<usize>,
+    /// Tray slots the object takes (>= 1; see [`constraints::capacity`]).
+    pub load: u32,
 }
 
 impl Action {
@@ -30,6 +33,7 @@ impl Action {
             base,
             cost,
             blockers: Vec::new(),
+            load: 1,
         }
     }
 }
@@ -43,6 +47,8 @@ pub struct Problem {
     pub nav: Vec<f64>,
     pub end_nav: Option<Vec<f64>>,
     pub actions: Vec<Action>,
+    /// Capacity and drop-offs; the default (unlimited, none) changes nothing.
+    pub tray: Tray,
 }
 
 /// Why a problem (or a sequence) is invalid; the message names the field or object.
@@ -136,6 +142,12 @@ impl Problem {
                 )));
             }
             constraints::blockers::validate(i, a.object, &a.blockers, num_objects)?;
+            if a.load == 0 {
+                return Err(ProblemError(format!(
+                    "actions[{i}].load = 0 (object {}) must be an integer >= 1",
+                    a.object
+                )));
+            }
             has_action[a.object] = true;
         }
         if let Some(n) = has_action.iter().position(|h| !h) {
@@ -148,7 +160,45 @@ impl Problem {
             nav,
             end_nav,
             actions,
+            tray: Tray::default(),
         })
+    }
+
+    /// The same problem with a tray (capacity, drop-offs), validated against it.
+    pub fn with_tray(mut self, tray: Tray) -> Result<Problem, ProblemError> {
+        tray.validate(
+            self.num_bases,
+            self.end_nav.is_some(),
+            self.actions
+                .iter()
+                .enumerate()
+                .map(|(i, a)| (i, a.object, a.load)),
+        )?;
+        self.tray = tray;
+        Ok(self)
+    }
+
+    /// Per object, the smallest and the largest load among its actions, summed.
+    pub fn load_range(&self) -> (u64, u64) {
+        let mut lo = vec![u64::MAX; self.num_objects];
+        let mut hi = vec![0u64; self.num_objects];
+        for a in &self.actions {
+            lo[a.object] = lo[a.object].min(u64::from(a.load));
+            hi[a.object] = hi[a.object].max(u64::from(a.load));
+        }
+        let sum = |v: Vec<u64>| v.iter().map(|&x| x.min(u32::MAX as u64)).sum();
+        (sum(lo), sum(hi))
+    }
+
+    /// The tray's tables over the original bases (`None` when the tray changes nothing).
+    pub fn legs(&self) -> Option<Legs> {
+        let bases: Vec<usize> = (0..self.num_bases).collect();
+        Legs::new(
+            &self.tray,
+            self.load_range().1,
+            &bases,
+            self.end_nav.as_deref(),
+        )
     }
 
     #[inline]
@@ -171,8 +221,60 @@ impl Problem {
     }
 
     /// Cost of a sequence of action indices, checking that it grasps every object once
-    /// and takes no action before its blockers are gone.
+    /// and takes no action before its blockers are gone. With a tray, the drop-off visits
+    /// are placed optimally ([`Legs::place`]); see [`Problem::evaluate_with`].
     pub fn evaluate(&self, seq: &[usize]) -> Result<f64, ProblemError> {
+        Ok(self.evaluate_placed(seq)?.0)
+    }
+
+    /// [`Problem::evaluate`] with the optimal visits `(after, dropoff)` it assumed.
+    pub fn evaluate_placed(
+        &self,
+        seq: &[usize],
+    ) -> Result<(f64, Vec<(usize, usize)>), ProblemError> {
+        let plain = self.check_sequence(seq)?;
+        let Some(legs) = self.legs() else {
+            return Ok((plain, Vec::new()));
+        };
+        let (cost, visits) = legs.place(&self.start_nav, &self.nav, &self.steps(seq));
+        if !cost.is_finite() {
+            return Err(ProblemError(self.tray.infeasible(self.sequence_load(seq))));
+        }
+        Ok((cost, visits))
+    }
+
+    /// Cost of a sequence with explicit drop-off visits `(after, dropoff)`: `after` grasps
+    /// are done before the visit (1..=N, increasing; the final one has `after = N`).
+    pub fn evaluate_with(
+        &self,
+        seq: &[usize],
+        visits: &[(usize, usize)],
+    ) -> Result<f64, ProblemError> {
+        let plain = self.check_sequence(seq)?;
+        match self.legs() {
+            None if visits.is_empty() => Ok(plain),
+            None => Err(ProblemError(
+                "the plan visits a drop-off but the problem has none".into(),
+            )),
+            Some(legs) => legs.cost_with(&self.start_nav, &self.nav, &self.steps(seq), visits),
+        }
+    }
+
+    fn steps(&self, seq: &[usize]) -> Vec<(usize, f64, u32)> {
+        seq.iter()
+            .map(|&ai| {
+                let a = &self.actions[ai];
+                (a.base, a.cost, a.load)
+            })
+            .collect()
+    }
+
+    fn sequence_load(&self, seq: &[usize]) -> u64 {
+        seq.iter().map(|&ai| u64::from(self.actions[ai].load)).sum()
+    }
+
+    // The checks of `evaluate` and the cost without a tray.
+    fn check_sequence(&self, seq: &[usize]) -> Result<f64, ProblemError> {
         let mut seen = vec![false; self.num_objects];
         let mut done = Grasped::new(self.num_objects);
         let mut cost = 0.0;
@@ -230,6 +332,12 @@ pub struct Compact {
     pub options: Vec<Vec<(usize, f64, usize)>>,
     /// The blockers of each option, parallel to `options`.
     pub blockers: Vec<Vec<Blockers>>,
+    /// The load of each option, parallel to `options`.
+    pub loads: Vec<Vec<u32>>,
+    /// The tray's tables over the compact bases; `None` when the tray changes nothing
+    /// (no drop-off, capacity unlimited or never binding): then every solver runs its
+    /// plain code path.
+    pub legs: Option<Legs>,
 }
 
 impl Compact {
@@ -258,44 +366,94 @@ impl Compact {
         }
         let mut options = Vec::with_capacity(p.num_objects);
         let mut blockers = Vec::with_capacity(p.num_objects);
+        let mut loads = Vec::with_capacity(p.num_objects);
         let mut run: Vec<((usize, f64, usize), Blockers)> = Vec::new();
+        // Dominance also needs no more load (loads are all 1 without a tray).
+        let load = |ai: usize| p.actions[ai].load;
         for mut acts in by_object {
             acts.sort_unstable();
-            let (mut opts, mut bls) = (Vec::new(), Vec::new());
+            let (mut opts, mut bls, mut lds) = (Vec::new(), Vec::new(), Vec::new());
             for same_base in acts.chunk_by(|x, y| x.0 == y.0) {
                 run.clear();
                 for &(c, ai) in same_base {
                     let a = &p.actions[ai];
                     let bl = Blockers::new(&a.blockers);
                     // An earlier option that dominates this one wins (ties: the first).
-                    if run.iter().any(|(o, ob)| dominates(o.1, ob, a.cost, &bl)) {
+                    if run
+                        .iter()
+                        .any(|(o, ob)| dominates(o.1, ob, a.cost, &bl) && load(o.2) <= a.load)
+                    {
                         continue;
                     }
                     // Otherwise this one replaces every option it dominates.
-                    run.retain(|(o, ob)| !dominates(a.cost, &bl, o.1, ob));
+                    run.retain(|(o, ob)| !(dominates(a.cost, &bl, o.1, ob) && a.load <= load(o.2)));
                     run.push(((c, a.cost, ai), bl));
                 }
                 run.sort_by_key(|x| x.0 .2);
                 for (o, b) in run.drain(..) {
+                    lds.push(load(o.2));
                     opts.push(o);
                     bls.push(b);
                 }
             }
             options.push(opts);
             blockers.push(bls);
+            loads.push(lds);
         }
+        let end: Option<Vec<f64>> = p
+            .end_nav
+            .as_ref()
+            .map(|e| base_of.iter().map(|&b| e[b]).collect());
+        let legs = Legs::new(&p.tray, p.load_range().1, &base_of, end.as_deref());
         Compact {
             n: p.num_objects,
             k,
             start: base_of.iter().map(|&b| p.start_nav[b]).collect(),
-            end: p
-                .end_nav
-                .as_ref()
-                .map(|e| base_of.iter().map(|&b| e[b]).collect()),
+            end,
             nav,
             options,
             blockers,
+            loads,
+            legs,
         }
+    }
+
+    /// The problem every bound is computed on: each leg `min(nav, via)` and, with
+    /// drop-offs, the final visit as the end pose. A plan's cost is at least the cost
+    /// of its grasp sequence here (a leg costs `nav` or some `via`, the close `finish`),
+    /// so bounds of the relaxation are admissible. Without a tray: `self` unchanged.
+    pub fn relaxed(&self) -> std::borrow::Cow<'_, Compact> {
+        let Some(l) = &self.legs else {
+            return std::borrow::Cow::Borrowed(self);
+        };
+        let mut r = self.clone();
+        r.legs = None;
+        for (x, &v) in r.nav.iter_mut().zip(&l.via) {
+            *x = x.min(v);
+        }
+        if l.d > 0 {
+            r.end = Some(l.finish.clone());
+        }
+        std::borrow::Cow::Owned(r)
+    }
+
+    /// The grasps `(compact base, grasp, load)` of a sequence, for the tray's functions.
+    pub fn steps(&self, seq: &[(usize, usize)]) -> Vec<(usize, f64, u32)> {
+        seq.iter()
+            .map(|&(n, o)| (self.options[n][o].0, self.options[n][o].1, self.loads[n][o]))
+            .collect()
+    }
+
+    /// The cost of a sequence with its optimal drop-off visits (none without a tray);
+    /// +inf when a blocker is violated or the loads cannot fit.
+    pub fn placed(&self, seq: &[(usize, usize)]) -> (f64, Vec<(usize, usize)>) {
+        let Some(l) = &self.legs else {
+            return (self.cost_of(seq), Vec::new());
+        };
+        if !self.cost_of_prefix(seq).is_finite() {
+            return (f64::INFINITY, Vec::new());
+        }
+        l.place(&self.start, &self.nav, &self.steps(seq))
     }
 
     /// The objects no plan can grasp, ascending (see [`constraints::clearable`]).
@@ -347,8 +505,12 @@ impl Compact {
         cost
     }
 
-    /// Cost of a sequence given as `(object, option index)` pairs, in compact terms.
+    /// Cost of a sequence given as `(object, option index)` pairs, in compact terms
+    /// (with a tray, its drop-off visits placed optimally).
     pub fn cost_of(&self, seq: &[(usize, usize)]) -> f64 {
+        if self.legs.is_some() {
+            return self.placed(seq).0;
+        }
         // Same association as `Problem::evaluate`, so both give bit-identical costs.
         let end = seq
             .last()

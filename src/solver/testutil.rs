@@ -84,3 +84,49 @@ pub fn random_blocked_problem(seed: u64, n: usize, k: usize) -> Problem {
     }
     Problem::new(n, k, p.start_nav, p.nav, p.end_nav, actions).expect("valid blocked problem")
 }
+
+/// A [`random_problem`] (or [`random_blocked_problem`] when `blocked`) with a tray:
+/// capacity 1..=3 (sometimes unlimited), loads 1..=2 (capped), one or two drop-offs
+/// (sometimes none, then capacities that fit the loads); `end_nav` is dropped when there
+/// are drop-offs.
+pub fn random_tray_problem(seed: u64, n: usize, k: usize, blocked: bool) -> Problem {
+    let mut p = if blocked {
+        random_blocked_problem(seed, n, k)
+    } else {
+        random_problem(seed, n, k)
+    };
+    let mut r = Lcg::new(seed ^ 0x0007_AA11);
+    let d = [1usize, 2, 1, 2, 0][r.below(5) as usize];
+    let cap = if r.below(6) == 0 {
+        None
+    } else {
+        Some(1 + r.below(3) as u32)
+    };
+    for a in &mut p.actions {
+        a.load = (1 + r.below(2) as u32).min(cap.unwrap_or(2));
+    }
+    let cap = if d == 0 {
+        // Make the total fit, so that the problem is feasible.
+        let (lo, _) = p.load_range();
+        cap.map(|c| c.max(lo as u32))
+    } else {
+        cap
+    };
+    let row = |r: &mut Lcg| -> Vec<f64> { (0..k).map(|_| r.below(8) as f64 + 0.5).collect() };
+    let dropoffs = (0..d)
+        .map(|_| crate::solver::Dropoff {
+            start_nav: r.below(5) as f64,
+            to_nav: row(&mut r),
+            from_nav: row(&mut r),
+            unload: r.below(3) as f64,
+        })
+        .collect();
+    if d > 0 {
+        p.end_nav = None;
+    }
+    p.with_tray(crate::solver::Tray {
+        capacity: cap,
+        dropoffs,
+    })
+    .expect("valid tray problem")
+}

@@ -26,8 +26,9 @@
 //! a (feasible) incumbent stays exact. Problems where some object cannot be cleared at
 //! all are refused up front ([`SolveError::Unclearable`]).
 //!
-//! Room to grow: a tray capacity adds the tray load to the state (or, with unit loads, `|S| mod cap`,
-//! which the layer already knows) and a drop-off leg to the relaxation when it is full.
+//! A tray (capacity, drop-offs; [`crate::solver::constraints::capacity`]) adds the load
+//! since the last visit to the state and a visit leg to the relaxation; that DP lives in
+//! [`tray`]. Problems whose tray changes nothing run this module's code unchanged.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -42,6 +43,7 @@ mod layout;
 mod reconstruct;
 #[cfg(test)]
 mod tests;
+mod tray;
 
 use kernel::relax;
 pub use kernel::triangle_slack;
@@ -120,6 +122,9 @@ fn estimate(c: &Compact) -> u64 {
     if c.n > MAX_OBJECTS {
         return u64::MAX;
     }
+    if let Some(legs) = &c.legs {
+        return tray::estimate(c, legs);
+    }
     let subsets = 1u64 << n;
     let entries = state_entries(c);
     let max_layer = binom(n, n / 2);
@@ -186,6 +191,9 @@ pub fn solve(p: &Problem, opt: &DpOptions) -> Result<Solution, SolveError> {
             bases: c.k,
         });
     }
+    if let Some(legs) = &c.legs {
+        return tray::solve(p, &c, legs, opt, t0, bytes);
+    }
     let bounds = Bounds::new(&c);
     let use_sub = opt.subset_bound;
     let sub = use_sub.then(|| SubsetBound::new(&c));
@@ -209,6 +217,7 @@ pub fn solve(p: &Problem, opt: &DpOptions) -> Result<Solution, SolveError> {
         let optimal = lb >= inc_cost;
         Solution {
             sequence,
+            unloads: Vec::new(),
             cost,
             optimal,
             lower_bound: if optimal { cost } else { lb.min(cost) },
@@ -423,6 +432,7 @@ pub fn solve(p: &Problem, opt: &DpOptions) -> Result<Solution, SolveError> {
     let optimal = best < ub;
     Ok(Solution {
         sequence,
+        unloads: Vec::new(),
         cost,
         optimal,
         lower_bound: if optimal { cost } else { ub },

@@ -300,3 +300,197 @@ fn memory_estimate_counts_states_exactly_with_several_options_per_base() {
     }
     assert!(multi > 0, "no object ever had two options at one base");
 }
+
+mod tray {
+    use super::*;
+    use crate::solver::testutil::random_tray_problem;
+    use crate::solver::{Dropoff, Tray};
+
+    fn check_visits(p: &Problem, s: &Solution, seed: u64) {
+        let c = p.evaluate_with(&s.sequence, &s.unloads);
+        assert_eq!(c, Ok(s.cost), "seed {seed}: visits {:?}", s.unloads);
+        if !p.tray.dropoffs.is_empty() {
+            assert_eq!(s.unloads.last().map(|v| v.0), Some(p.num_objects));
+        }
+    }
+
+    #[test]
+    fn matches_brute_force_with_capacity_and_drop_offs() {
+        let (mut traced, mut compared) = (0, 0);
+        for seed in 0..1500u64 {
+            let n = 1 + (seed % 6) as usize;
+            let p = random_tray_problem(seed, n, 1 + (seed % 4) as usize, seed % 3 == 0);
+            let exact = match brute::solve(&p, 2e6) {
+                Ok(e) => e,
+                Err(SolveError::Unclearable(_)) | Err(SolveError::TooLarge(_)) => continue,
+                Err(SolveError::Infeasible(_)) => {
+                    let e = solve(&p, &DpOptions::default()).unwrap_err();
+                    assert!(matches!(e, SolveError::Infeasible(_)), "seed {seed}: {e}");
+                    continue;
+                }
+                Err(e) => panic!("seed {seed}: {e}"),
+            };
+            let dp = solve(&p, &DpOptions::default()).unwrap();
+            assert!(dp.optimal, "seed {seed}");
+            let tol = 1e-9 * exact.cost.max(1.0);
+            assert!(
+                (dp.cost - exact.cost).abs() <= tol,
+                "seed {seed}: dp {} brute {} ({:?} / {:?})",
+                dp.cost,
+                exact.cost,
+                dp.unloads,
+                exact.unloads
+            );
+            check_visits(&p, &dp, seed);
+            // Brute force sums in its own order: equal up to rounding.
+            let again = p.evaluate_with(&exact.sequence, &exact.unloads).unwrap();
+            assert!((again - exact.cost).abs() <= tol, "seed {seed}");
+            assert_eq!(p.evaluate(&dp.sequence), Ok(dp.cost), "seed {seed}");
+            for s in [heuristic::solve(&p), local::solve(&p)] {
+                // Without drop-offs the heuristics may miss the only options that fit.
+                let s = match s {
+                    Err(SolveError::Infeasible(_)) if p.tray.dropoffs.is_empty() => continue,
+                    s => s.unwrap(),
+                };
+                check_visits(&p, &s, seed);
+                assert!(s.cost + tol >= dp.cost, "seed {seed}");
+                assert!(s.lower_bound <= exact.cost + tol, "seed {seed}");
+            }
+            // Subset bound and a time-free weak incumbent agree.
+            let other = solve(
+                &p,
+                &DpOptions {
+                    subset_bound: true,
+                    local_rounds: 0,
+                    ..DpOptions::default()
+                },
+            )
+            .unwrap();
+            assert!((other.cost - exact.cost).abs() <= tol, "seed {seed}");
+            traced += usize::from(dp.unloads.len() > 1);
+            compared += 1;
+        }
+        assert!(compared > 1000, "only {compared} instances compared");
+        assert!(traced > 300, "few plans with a visit mid-plan: {traced}");
+    }
+
+    #[test]
+    fn capacity_without_drop_offs_that_cannot_fit_is_infeasible() {
+        let p = random_problem(3, 4, 3)
+            .with_tray(Tray {
+                capacity: Some(3),
+                dropoffs: vec![],
+            })
+            .unwrap();
+        for e in [
+            solve(&p, &DpOptions::default()).unwrap_err(),
+            heuristic::solve(&p).unwrap_err(),
+            local::solve(&p).unwrap_err(),
+            brute::solve(&p, 1e8).unwrap_err(),
+        ] {
+            let m = e.to_string();
+            assert!(
+                m.contains("infeasible")
+                    && m.contains("capacity is 3")
+                    && m.contains("4")
+                    && m.contains("no drop-off"),
+                "{m}"
+            );
+        }
+        assert!(p.evaluate(&[0, 1, 2, 3]).is_err() || p.actions.len() > 4);
+        // A capacity that fits changes nothing.
+        let q = random_problem(3, 4, 3);
+        let fits = q
+            .clone()
+            .with_tray(Tray {
+                capacity: Some(4),
+                dropoffs: vec![],
+            })
+            .unwrap();
+        assert_eq!(
+            solve(&fits, &DpOptions::default()).unwrap(),
+            solve(&q, &DpOptions::default()).unwrap()
+        );
+    }
+
+    #[test]
+    fn drop_offs_need_no_end_pose_and_loads_fit_the_capacity() {
+        let mut p = random_problem(5, 3, 2);
+        p.end_nav = Some(vec![1.0, 1.0]);
+        let d = Dropoff {
+            start_nav: 1.0,
+            to_nav: vec![1.0, 2.0],
+            from_nav: vec![1.0, 2.0],
+            unload: 0.0,
+        };
+        let e = p
+            .clone()
+            .with_tray(Tray {
+                capacity: None,
+                dropoffs: vec![d.clone()],
+            })
+            .unwrap_err();
+        assert!(e.0.contains("end_nav"), "{e}");
+        p.end_nav = None;
+        p.actions[1].load = 3;
+        let e = p
+            .with_tray(Tray {
+                capacity: Some(2),
+                dropoffs: vec![d],
+            })
+            .unwrap_err();
+        assert!(e.0.contains("actions[1].load = 3"), "{e}");
+    }
+
+    #[test]
+    fn memory_estimate_includes_the_load_factor() {
+        let mut p = random_problem(9, 10, 6);
+        p.end_nav = None;
+        let base = memory_estimate(&p);
+        let d = Dropoff {
+            start_nav: 0.0,
+            to_nav: vec![1.0; 6],
+            from_nav: vec![1.0; 6],
+            unload: 1.0,
+        };
+        let t = |cap| {
+            let q = p
+                .clone()
+                .with_tray(Tray {
+                    capacity: cap,
+                    dropoffs: vec![d.clone()],
+                })
+                .unwrap();
+            memory_estimate(&q)
+        };
+        assert!(t(None) > base && t(Some(3)) > 2 * base && t(Some(3)) > t(Some(2)));
+        let s = solve(
+            &p.clone()
+                .with_tray(Tray {
+                    capacity: Some(3),
+                    dropoffs: vec![d],
+                })
+                .unwrap(),
+            &DpOptions {
+                memory_budget: base,
+                ..DpOptions::default()
+            },
+        );
+        assert!(matches!(s, Err(SolveError::MemoryBudget { .. })));
+    }
+
+    #[test]
+    fn time_limit_returns_a_valid_incumbent() {
+        let p = random_tray_problem(11, 12, 6, false);
+        let s = solve(
+            &p,
+            &DpOptions {
+                time_limit: Some(std::time::Duration::ZERO),
+                ..DpOptions::default()
+            },
+        )
+        .unwrap();
+        assert!(s.stats.timed_out && s.lower_bound <= s.cost);
+        check_visits(&p, &s, 11);
+    }
+}
