@@ -191,7 +191,7 @@ struct SolverProblem(seqr::Problem);
 #[pymethods]
 impl SolverProblem {
     #[new]
-    #[pyo3(signature = (num_objects, start_nav, nav, end_nav, action_object, action_base, action_cost, blockers_indptr = None, blockers_indices = None))]
+    #[pyo3(signature = (num_objects, start_nav, nav, end_nav, action_object, action_base, action_cost, blockers_indptr = None, blockers_indices = None, capacity = None, action_load = None, dropoff_start_nav = None, dropoff_to_nav = None, dropoff_from_nav = None, dropoff_unload = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_objects: usize,
@@ -203,6 +203,12 @@ impl SolverProblem {
         action_cost: PyReadonlyArray1<'_, f64>,
         blockers_indptr: Option<PyReadonlyArray1<'_, i64>>,
         blockers_indices: Option<PyReadonlyArray1<'_, i64>>,
+        capacity: Option<i64>,
+        action_load: Option<PyReadonlyArray1<'_, i64>>,
+        dropoff_start_nav: Option<PyReadonlyArray1<'_, f64>>,
+        dropoff_to_nav: Option<PyReadonlyArray2<'_, f64>>,
+        dropoff_from_nav: Option<PyReadonlyArray2<'_, f64>>,
+        dropoff_unload: Option<PyReadonlyArray1<'_, f64>>,
     ) -> PyResult<Self> {
         let nav = nav.as_array();
         let k = start_nav.len()?;
@@ -223,6 +229,45 @@ impl SolverProblem {
             ));
         }
         let blockers = blockers_csr(obj.len(), blockers_indptr, blockers_indices)?;
+        let loads = match action_load {
+            None => vec![1u32; obj.len()],
+            Some(l) => {
+                let l = l.as_array();
+                if l.len() != obj.len() {
+                    return Err(PyValueError::new_err(format!(
+                        "action_load has {} entries, expected one per action ({})",
+                        l.len(),
+                        obj.len()
+                    )));
+                }
+                l.iter()
+                    .enumerate()
+                    .map(|(i, &w)| {
+                        u32::try_from(w).map_err(|_| {
+                            PyValueError::new_err(format!(
+                                "actions[{i}].load = {w} must be an integer >= 1"
+                            ))
+                        })
+                    })
+                    .collect::<PyResult<Vec<u32>>>()?
+            }
+        };
+        let capacity = capacity
+            .map(|c| {
+                u32::try_from(c).map_err(|_| {
+                    PyValueError::new_err(format!(
+                        "capacity = {c} must be an integer >= 1 (or None for an unlimited tray)"
+                    ))
+                })
+            })
+            .transpose()?;
+        let dropoffs = dropoffs_from(
+            k,
+            dropoff_start_nav,
+            dropoff_to_nav,
+            dropoff_from_nav,
+            dropoff_unload,
+        )?;
         let mut actions = Vec::with_capacity(obj.len());
         for i in 0..obj.len() {
             let idx = |v: i64, what: &str| {
@@ -235,7 +280,7 @@ impl SolverProblem {
                 base: idx(base[i], "base")?,
                 cost: cost[i],
                 blockers: blockers.get(i).cloned().unwrap_or_default(),
-                load: 1,
+                load: loads[i],
             });
         }
         let end = end_nav.map(|e| e.as_array().to_vec());
@@ -247,8 +292,21 @@ impl SolverProblem {
             end,
             actions,
         )
+        .and_then(|p| p.with_tray(seqr::Tray { capacity, dropoffs }))
         .map(SolverProblem)
         .map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    /// Capacity of the tray (None = unlimited).
+    #[getter]
+    fn capacity(&self) -> Option<u32> {
+        self.0.tray.capacity
+    }
+
+    /// Number of drop-offs.
+    #[getter]
+    fn num_dropoffs(&self) -> usize {
+        self.0.tray.dropoffs.len()
     }
 
     #[getter]
@@ -269,12 +327,81 @@ impl SolverProblem {
             .collect()
     }
 
-    /// Cost of a sequence of action indices (checks that it is a plan).
+    /// Cost of a sequence of action indices (checks that it is a plan), with the
+    /// drop-off visits placed optimally.
     fn evaluate(&self, sequence: Vec<usize>) -> PyResult<f64> {
         self.0
             .evaluate(&sequence)
             .map_err(|e| PyValueError::new_err(e.to_string()))
     }
+
+    /// The optimal drop-off visits `[[after, dropoff], ...]` for a sequence, and its cost.
+    fn place_dropoffs(&self, sequence: Vec<usize>) -> PyResult<(f64, Vec<[usize; 2]>)> {
+        let (c, v) = self
+            .0
+            .evaluate_placed(&sequence)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok((c, v.into_iter().map(|(a, d)| [a, d]).collect()))
+    }
+
+    /// Cost of a sequence with explicit drop-off visits `[[after, dropoff], ...]`.
+    fn evaluate_with(&self, sequence: Vec<usize>, unloads: Vec<(usize, usize)>) -> PyResult<f64> {
+        self.0
+            .evaluate_with(&sequence, &unloads)
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+}
+
+/// The drop-offs from their arrays: all four or none; `to`/`from` are (D, K).
+fn dropoffs_from(
+    k: usize,
+    start: Option<PyReadonlyArray1<'_, f64>>,
+    to: Option<PyReadonlyArray2<'_, f64>>,
+    from: Option<PyReadonlyArray2<'_, f64>>,
+    unload: Option<PyReadonlyArray1<'_, f64>>,
+) -> PyResult<Vec<seqr::Dropoff>> {
+    let (start, to, from, unload) = match (start, to, from, unload) {
+        (None, None, None, None) => return Ok(Vec::new()),
+        (Some(s), Some(t), Some(f), Some(u)) => (s, t, f, u),
+        _ => {
+            return Err(PyValueError::new_err(
+                "dropoff_start_nav, dropoff_to_nav, dropoff_from_nav and dropoff_unload go \
+                 together: give all four or none",
+            ))
+        }
+    };
+    let (start, to, from, unload) = (
+        start.as_array(),
+        to.as_array(),
+        from.as_array(),
+        unload.as_array(),
+    );
+    let d = start.len();
+    for (name, shape) in [
+        ("dropoff_to_nav", to.shape()),
+        ("dropoff_from_nav", from.shape()),
+    ] {
+        if shape != [d, k] {
+            return Err(PyValueError::new_err(format!(
+                "{name} has shape {shape:?}, expected ({d}, {k}): one row of num_bases times \
+                 per drop-off"
+            )));
+        }
+    }
+    if unload.len() != d {
+        return Err(PyValueError::new_err(format!(
+            "dropoff_unload has {} entries, expected one per drop-off ({d})",
+            unload.len()
+        )));
+    }
+    Ok((0..d)
+        .map(|i| seqr::Dropoff {
+            start_nav: start[i],
+            to_nav: to.row(i).to_vec(),
+            from_nav: from.row(i).to_vec(),
+            unload: unload[i],
+        })
+        .collect())
 }
 
 /// Per-action blocker lists from CSR arrays: action i's blockers are

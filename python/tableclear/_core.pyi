@@ -59,19 +59,40 @@ class SolverProblem:
         action_cost: npt.NDArray[np.float64],
         blockers_indptr: npt.NDArray[np.int64] | None = None,
         blockers_indices: npt.NDArray[np.int64] | None = None,
+        capacity: int | None = None,
+        action_load: npt.NDArray[np.int64] | None = None,
+        dropoff_start_nav: npt.NDArray[np.float64] | None = None,
+        dropoff_to_nav: npt.NDArray[np.float64] | None = None,
+        dropoff_from_nav: npt.NDArray[np.float64] | None = None,
+        dropoff_unload: npt.NDArray[np.float64] | None = None,
     ) -> None:
-        """Action i's blockers are ``blockers_indices[blockers_indptr[i]:blockers_indptr[i+1]]``."""
+        """Action i's blockers are ``blockers_indices[blockers_indptr[i]:blockers_indptr[i+1]]``.
+
+        ``capacity`` (None = unlimited) and ``action_load`` (default 1 each) describe the
+        tray; the four ``dropoff_*`` arrays (all or none; ``to``/``from`` of shape (D, K))
+        the drop-offs. With drop-offs, ``end_nav`` must be None.
+        """
     @property
     def num_objects(self) -> int: ...
     @property
     def num_bases(self) -> int: ...
+    @property
+    def capacity(self) -> int | None: ...
+    @property
+    def num_dropoffs(self) -> int: ...
     def clearable(self) -> list[int]:
         """Objects some plan can grasp (the clearable closure of the blockers), ascending."""
     def evaluate(self, sequence: list[int]) -> float:
-        """Cost of a sequence of action indices; ValueError unless it is a plan."""
+        """Cost of a sequence of action indices (drop-off visits placed optimally);
+        ValueError unless it is a plan."""
+    def place_dropoffs(self, sequence: list[int]) -> tuple[float, list[list[int]]]:
+        """The cost of a sequence and its optimal visits ``[[after, dropoff], ...]``."""
+    def evaluate_with(self, sequence: list[int], unloads: list[tuple[int, int]]) -> float:
+        """Cost with explicit visits ``(after, dropoff)``; ValueError unless valid."""
 
-# Each solver returns {"sequence": [action index, ...], "cost": float, "optimal": bool,
-# "lower_bound": float, "stats": {...}}.
+# Each solver returns {"sequence": [action index, ...], "unloads": [[after, dropoff], ...],
+# "cost": float, "optimal": bool, "lower_bound": float, "stats": {...}}; a visit is made
+# after `after` grasps (the final one, with drop-offs, after all of them).
 def solve_dp(
     problem: SolverProblem,
     time_limit: float | None = None,
