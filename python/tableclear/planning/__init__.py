@@ -1,7 +1,7 @@
 """Sequencing: problem and plan formats, the solvers, a validator and TSPLIB input."""
 
-from tableclear.planning.plan import PLAN_FORMAT, Plan, Step
-from tableclear.planning.problem import PROBLEM_FORMAT, Action, Problem
+from tableclear.planning.plan import PLAN_FORMAT, DropoffVisit, Plan, Step
+from tableclear.planning.problem import PROBLEM_FORMAT, Action, Dropoff, Problem
 from tableclear.planning.solve import METHODS, solve
 from tableclear.planning.tsplib import TsplibInstance, read_tsplib, solve_tsplib
 from tableclear.planning.validate import check_plan, recompute_cost, validate_plan
@@ -11,6 +11,8 @@ __all__ = [
     "PLAN_FORMAT",
     "PROBLEM_FORMAT",
     "Action",
+    "Dropoff",
+    "DropoffVisit",
     "Plan",
     "Problem",
     "Step",

@@ -4,7 +4,7 @@ An object can be cleared only if one of its actions has every blocker cleared fi
 clearable set (the Rust closure, :meth:`Problem.clearable`) is the unique largest set of
 objects any plan can grasp. :func:`clearable_subproblem` builds the problem over exactly
 those objects (re-indexed, blockers mapped, actions whose blockers include an unclearable
-object dropped) with the maps back; :func:`left_reasons` says, per object left, what hits
+object dropped; tray and drop-offs carried along, loads kept) with the maps back; :func:`left_reasons` says, per object left, what hits
 it.
 """
 
@@ -45,7 +45,7 @@ def clearable_subproblem(problem: Problem, clearable: Sequence[int]) -> Subprobl
         if a.object not in new_index or any(m not in new_index for m in a.blockers):
             continue
         blockers = tuple(new_index[m] for m in a.blockers)
-        acts.append(Action(new_index[a.object], a.base, a.cost, a.extra, blockers))
+        acts.append(Action(new_index[a.object], a.base, a.cost, a.extra, blockers, a.load))
         origin.append(ai)
     objs = problem.extra.get("objects")
     extra = dict(problem.extra)
@@ -60,6 +60,8 @@ def clearable_subproblem(problem: Problem, clearable: Sequence[int]) -> Subprobl
         end_nav=problem.end_nav,
         extra=extra,
         source=problem.source,
+        capacity=problem.capacity,
+        dropoffs=problem.dropoffs,
     )
     return Subproblem(sub, keep, origin)
 

@@ -1,9 +1,16 @@
-"""A solved plan, format ``tableclear-plan/1``."""
+"""A solved plan, format ``tableclear-plan/1``.
+
+``sequence`` lists the grasps in order; with a tray it interleaves the drop-off visits,
+``{"kind": "dropoff", "dropoff": d, "nav": t, "unload": t}`` (``nav`` from the previous
+base to the drop-off). The grasp after a visit has ``nav`` = the drop-off's ``from_nav``
+to its base. In Python the grasps stay :attr:`Plan.sequence` and the visits are
+:attr:`Plan.dropoffs`; :meth:`Plan.steps` yields both interleaved.
+"""
 
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -47,6 +54,32 @@ class Step:
         }
 
 
+@dataclass(frozen=True)
+class DropoffVisit:
+    """A visit to a drop-off, emptying the tray.
+
+    Parameters
+    ----------
+    after
+        Number of grasps done before the visit (1..N; the final visit has N).
+    dropoff
+        Index into the problem's ``dropoffs``.
+    nav
+        Time from the previous base to the drop-off.
+    unload
+        Unloading time there.
+    """
+
+    after: int
+    dropoff: int
+    nav: float
+    unload: float
+
+    def to_json(self) -> dict[str, Any]:
+        """The visit as a JSON step (``kind`` = ``"dropoff"``; ``after`` is its position)."""
+        return {"kind": "dropoff", "dropoff": self.dropoff, "nav": self.nav, "unload": self.unload}
+
+
 @dataclass
 class Plan:
     """An order of grasps with its cost and what is proven about it.
@@ -73,6 +106,8 @@ class Plan:
         Objects the plan leaves on the table because no plan can clear them (their
         blockers can never all be grasped first): ``{"object": n, "reason": "..."}``,
         ascending object. Empty for almost every problem.
+    dropoffs
+        The drop-off visits, by increasing ``after`` (empty without drop-offs).
     """
 
     method: str
@@ -84,6 +119,18 @@ class Plan:
     solve_time_s: float = 0.0
     stats: dict[str, Any] = field(default_factory=dict)
     left: list[dict[str, Any]] = field(default_factory=list)
+    dropoffs: list[DropoffVisit] = field(default_factory=list)
+
+    def steps(self) -> Iterator[Step | DropoffVisit]:
+        """The grasps and drop-off visits in execution order."""
+        visits = sorted(self.dropoffs, key=lambda v: v.after)
+        j = 0
+        for i, s in enumerate(self.sequence):
+            while j < len(visits) and visits[j].after <= i:
+                yield visits[j]
+                j += 1
+            yield s
+        yield from visits[j:]
 
     @property
     def gap(self) -> float:
@@ -98,7 +145,7 @@ class Plan:
             "cost": self.cost,
             "optimal": self.optimal,
             "lower_bound": self.lower_bound,
-            "sequence": [s.to_json() for s in self.sequence],
+            "sequence": [s.to_json() for s in self.steps()],
             "end_nav": self.end_nav,
             "solve_time_s": self.solve_time_s,
             "stats": self.stats,
@@ -120,12 +167,27 @@ class Plan:
             msgs.append(f"{source}: optimal must be true or false")
         seq = data.get("sequence")
         steps: list[Step] = []
+        visits: list[DropoffVisit] = []
         if not isinstance(seq, list):
             msgs.append(f"{source}: sequence must be a list of steps")
             seq = []
         for i, s in enumerate(seq):
             if not isinstance(s, Mapping):
                 msgs.append(f"{source}: sequence[{i}] must be an object")
+                continue
+            kind = s.get("kind", "grasp")
+            if kind == "dropoff":
+                bad = [] if is_index(s.get("dropoff")) else ["dropoff"]
+                bad += [k for k in ("nav", "unload") if not is_number(s.get(k))]
+                if bad:
+                    msgs.append(f"{source}: sequence[{i}] has missing or invalid {', '.join(bad)}")
+                    continue
+                visits.append(
+                    DropoffVisit(len(steps), s["dropoff"], float(s["nav"]), float(s["unload"]))
+                )
+                continue
+            if kind != "grasp":
+                msgs.append(f"{source}: sequence[{i}].kind = {kind!r} must be 'grasp' or 'dropoff'")
                 continue
             bad = [k for k in ("object", "base", "action") if not is_index(s.get(k))]
             bad += [k for k in ("nav", "grasp") if not is_number(s.get(k))]
@@ -167,6 +229,7 @@ class Plan:
             solve_time_s=float(data["solve_time_s"]),
             stats=dict(data.get("stats") or {}),
             left=left,
+            dropoffs=visits,
         )
 
     @classmethod

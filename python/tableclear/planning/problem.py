@@ -6,6 +6,13 @@ between bases with ``nav[i][j]`` (``nav[i][i] = 0``, possibly asymmetric) and, w
 ``end_nav`` is given, finishes at a final pose. An action may list ``blockers``: objects
 that must all be grasped before it can be taken. Extra fields on actions and at the top
 level (geometry written by the cost pipeline) are kept verbatim.
+
+Optional tray fields: ``capacity`` (slots; absent or null = unlimited), a per-action
+``load`` (slots the object takes, default 1) and ``dropoffs``, each ``{"start_nav": t,
+"to_nav": [K times], "from_nav": [K times], "unload_time": t, ...}``. A drop-off visit
+between two grasps replaces ``nav[b][b']`` by ``to_nav[b] + unload_time + from_nav[b']``
+and empties the tray; with drop-offs the job ends with a final visit (and ``end_nav``
+must be absent). Files without these fields mean what they always meant.
 """
 
 from __future__ import annotations
@@ -29,9 +36,21 @@ from tableclear.planning._io import (
 )
 
 PROBLEM_FORMAT = "tableclear-problem/1"
-_CORE_FIELDS = ("format", "num_objects", "num_bases", "start_nav", "nav", "actions", "end_nav")
+_CORE_FIELDS = (
+    "format",
+    "num_objects",
+    "num_bases",
+    "start_nav",
+    "nav",
+    "actions",
+    "end_nav",
+    "capacity",
+    "dropoffs",
+)
+_OPTIONAL_FIELDS = ("end_nav", "capacity", "dropoffs")
 _ACTION_FIELDS = ("object", "base", "cost")
-_OPTIONAL_ACTION_FIELDS = ("blockers",)
+_OPTIONAL_ACTION_FIELDS = ("blockers", "load")
+_DROPOFF_FIELDS = ("start_nav", "to_nav", "from_nav", "unload_time")
 # Enough to show what is wrong without flooding the terminal.
 _MAX_MESSAGES = 20
 
@@ -53,6 +72,8 @@ class Action:
         would otherwise sweep through them); never ``object`` itself, each listed once.
     extra
         Any other fields of the action (grasp id, arm configuration, ...), kept as is.
+    load
+        Tray slots the object takes (an integer >= 1).
     """
 
     object: int
@@ -60,12 +81,48 @@ class Action:
     cost: float
     extra: Mapping[str, Any] = field(default_factory=dict)
     blockers: tuple[int, ...] = ()
+    load: int = 1
 
     def to_json(self) -> dict[str, Any]:
-        """The action as a JSON object (``blockers`` only when there are some)."""
+        """The action as a JSON object (``blockers`` and ``load`` only when not default)."""
         out: dict[str, Any] = {"object": self.object, "base": self.base, "cost": self.cost}
         if self.blockers:
             out["blockers"] = list(self.blockers)
+        if self.load != 1:
+            out["load"] = self.load
+        return {**out, **self.extra}
+
+
+@dataclass(frozen=True, eq=False)
+class Dropoff:
+    """A place where the tray is emptied (a bin, a dishwasher, ...).
+
+    Parameters
+    ----------
+    start_nav
+        Time from the start pose (kept for completeness: no plan visits a drop-off first).
+    to_nav, from_nav
+        ``K`` times from each base to the drop-off, and back to each base.
+    unload_time
+        Time spent emptying the tray there.
+    extra
+        Any other fields (``id``, ``pose``, ...), kept as is.
+    """
+
+    start_nav: float
+    to_nav: npt.NDArray[np.float64]
+    from_nav: npt.NDArray[np.float64]
+    unload_time: float
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        """The drop-off as a JSON object."""
+        out: dict[str, Any] = {
+            "start_nav": self.start_nav,
+            "to_nav": self.to_nav.tolist(),
+            "from_nav": self.from_nav.tolist(),
+            "unload_time": self.unload_time,
+        }
         return {**out, **self.extra}
 
 
@@ -173,9 +230,14 @@ class Problem:
     actions
         Actions, as :class:`Action` or mappings with ``object``, ``base``, ``cost``.
     end_nav
-        Optional ``K`` times from each base to a final pose.
+        Optional ``K`` times from each base to a final pose (not with drop-offs).
     extra
         Other top-level fields (geometry), kept verbatim.
+    capacity
+        Tray slots (an integer >= 1), or None for an unlimited tray.
+    dropoffs
+        Drop-offs, as :class:`Dropoff` or mappings with ``start_nav``, ``to_nav``,
+        ``from_nav`` and ``unload_time``; empty for none.
     source
         Name used in error messages (a file name, say).
 
@@ -195,6 +257,8 @@ class Problem:
         end_nav: Sequence[float] | npt.NDArray[np.float64] | None = None,
         extra: Mapping[str, Any] | None = None,
         source: str = "problem",
+        capacity: int | None = None,
+        dropoffs: Iterable[Dropoff | Mapping[str, Any]] | None = None,
     ) -> None:
         err = _Errors(source)
         if not is_index(num_objects) or num_objects < 0:
@@ -214,6 +278,20 @@ class Problem:
             act = self._action(i, a, num_objects, k, err)
             if act is not None:
                 acts.append(act)
+        cap = _capacity(capacity, err)
+        drops = _dropoffs(dropoffs, k, err)
+        if drops and end_nav is not None:
+            err.add(
+                "end_nav is given, but with drop-offs the job ends at the final drop-off "
+                "visit; remove end_nav"
+            )
+        if cap is not None:
+            for i, a in enumerate(acts):
+                if a.load > cap:
+                    err.add(
+                        f"actions[{i}].load = {a.load} (object {a.object}) exceeds the tray "
+                        f"capacity {cap}: that action can never be taken"
+                    )
         if not err.messages:
             covered = {a.object for a in acts}
             for n in range(num_objects):
@@ -227,6 +305,8 @@ class Problem:
         self.nav: npt.NDArray[np.float64] = nv
         self.end_nav: npt.NDArray[np.float64] | None = en
         self.actions: list[Action] = acts
+        self.capacity: int | None = cap
+        self.dropoffs: list[Dropoff] = drops
         self.extra: dict[str, Any] = dict(extra or {})
         self.source = source
         self._native: Any = None
@@ -262,6 +342,13 @@ class Problem:
             )
             ok = False
         blockers = Problem._blockers(i, a.get("blockers", ()), obj, n, err)
+        load = a.get("load", 1)
+        if not is_index(load) or load < 1:
+            err.add(
+                f"actions[{i}].load = {load!r} (object {obj!r}) must be an integer >= 1 "
+                "(tray slots the object takes)"
+            )
+            ok = False
         if not ok or blockers is None:
             return None
         extra = {
@@ -269,7 +356,7 @@ class Problem:
             for key, v in a.items()
             if key not in _ACTION_FIELDS and key not in _OPTIONAL_ACTION_FIELDS
         }
-        return Action(int(obj), int(base), float(cost), extra, blockers)
+        return Action(int(obj), int(base), float(cost), extra, blockers, int(load))
 
     @staticmethod
     def _blockers(
@@ -320,7 +407,7 @@ class Problem:
         fmt = data.get("format")
         if fmt != PROBLEM_FORMAT:
             raise UserInputError(f"{source}: format = {fmt!r}, expected {PROBLEM_FORMAT!r}")
-        missing = [f for f in _CORE_FIELDS if f not in data and f != "end_nav"]
+        missing = [f for f in _CORE_FIELDS if f not in data and f not in _OPTIONAL_FIELDS]
         if missing:
             raise UserInputError(f"{source}: missing field(s) {', '.join(missing)}")
         extra = {key: v for key, v in data.items() if key not in _CORE_FIELDS}
@@ -333,11 +420,14 @@ class Problem:
             end_nav=data.get("end_nav"),
             extra=extra,
             source=source,
+            capacity=data.get("capacity"),
+            dropoffs=data.get("dropoffs"),
         )
 
     def to_json(self) -> dict[str, Any]:
-        """The problem as ``tableclear-problem/1`` JSON (extra fields included)."""
-        return {
+        """The problem as ``tableclear-problem/1`` JSON (extra fields included; the tray
+        fields only when set)."""
+        out: dict[str, Any] = {
             "format": PROBLEM_FORMAT,
             "num_objects": self.num_objects,
             "num_bases": self.num_bases,
@@ -345,8 +435,12 @@ class Problem:
             "nav": self.nav.tolist(),
             "actions": [a.to_json() for a in self.actions],
             "end_nav": None if self.end_nav is None else self.end_nav.tolist(),
-            **self.extra,
         }
+        if self.capacity is not None:
+            out["capacity"] = self.capacity
+        if self.dropoffs:
+            out["dropoffs"] = [d.to_json() for d in self.dropoffs]
+        return {**out, **self.extra}
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Problem:
@@ -356,6 +450,11 @@ class Problem:
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the problem atomically (temporary file, then rename)."""
         write_json_atomic(path, self.to_json())
+
+    @property
+    def has_tray(self) -> bool:
+        """Whether the problem has a capacity or drop-offs."""
+        return self.capacity is not None or bool(self.dropoffs)
 
     @property
     def has_blockers(self) -> bool:
@@ -388,6 +487,16 @@ class Problem:
             indptr = np.zeros(len(self.actions) + 1, dtype=np.int64)
             indptr[1:] = np.cumsum([len(a.blockers) for a in self.actions])
             indices = np.array([m for a in self.actions for m in a.blockers], dtype=np.int64)
+            k, drops = self.num_bases, self.dropoffs
+            tray: dict[str, Any] = {}
+            if self.capacity is not None or any(a.load != 1 for a in self.actions):
+                tray["capacity"] = self.capacity
+                tray["action_load"] = np.array([a.load for a in self.actions], dtype=np.int64)
+            if drops:
+                tray["dropoff_start_nav"] = np.array([d.start_nav for d in drops])
+                tray["dropoff_to_nav"] = np.array([d.to_nav for d in drops]).reshape(-1, k)
+                tray["dropoff_from_nav"] = np.array([d.from_nav for d in drops]).reshape(-1, k)
+                tray["dropoff_unload"] = np.array([d.unload_time for d in drops])
             self._native = _core.SolverProblem(
                 self.num_objects,
                 self.start_nav,
@@ -398,12 +507,60 @@ class Problem:
                 np.array([a.cost for a in self.actions], dtype=np.float64),
                 blockers_indptr=indptr,
                 blockers_indices=indices,
+                **tray,
             )
         return self._native
 
     def __repr__(self) -> str:
         end = "" if self.end_nav is None else ", end_nav"
+        if self.capacity is not None:
+            end += f", capacity={self.capacity}"
+        if self.dropoffs:
+            end += f", dropoffs={len(self.dropoffs)}"
         return (
             f"Problem(num_objects={self.num_objects}, num_bases={self.num_bases}, "
             f"actions={len(self.actions)}{end})"
         )
+
+
+def _capacity(value: object, err: _Errors) -> int | None:
+    if value is None:
+        return None
+    if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+        err.add(
+            f"capacity = {value!r} must be an integer >= 1 (tray slots), or absent/null for "
+            "an unlimited tray"
+        )
+        return None
+    return int(value)
+
+
+def _dropoffs(value: object, k: int, err: _Errors) -> list[Dropoff]:
+    if value is None:
+        return []
+    if isinstance(value, str | bytes | Mapping) or not isinstance(value, Iterable):
+        err.add(f"dropoffs must be a list of drop-offs, got {type(value).__name__}")
+        return []
+    out: list[Dropoff] = []
+    for d, x in enumerate(value):
+        if isinstance(x, Dropoff):
+            x = x.to_json()
+        if not isinstance(x, Mapping):
+            err.add(f"dropoffs[{d}] must be an object with {', '.join(_DROPOFF_FIELDS)}")
+            continue
+        missing = [f for f in _DROPOFF_FIELDS if f not in x]
+        if missing:
+            err.add(f"dropoffs[{d}] lacks {', '.join(missing)}")
+            continue
+        ok = True
+        for key in ("start_nav", "unload_time"):
+            if not is_time(x[key]):
+                err.add(f"dropoffs[{d}].{key} = {x[key]!r} is not a finite non-negative time")
+                ok = False
+        to = _vector(f"dropoffs[{d}].to_nav", x["to_nav"], k, err)
+        back = _vector(f"dropoffs[{d}].from_nav", x["from_nav"], k, err)
+        if not ok or to is None or back is None:
+            continue
+        extra = {key: v for key, v in x.items() if key not in _DROPOFF_FIELDS}
+        out.append(Dropoff(float(x["start_nav"]), to, back, float(x["unload_time"]), extra))
+    return out

@@ -8,7 +8,7 @@ from typing import Any, Literal
 
 from tableclear.errors import UserInputError
 from tableclear.planning.blockers import clearable_subproblem, left_reasons
-from tableclear.planning.plan import Plan, Step
+from tableclear.planning.plan import DropoffVisit, Plan, Step
 from tableclear.planning.problem import Problem
 
 Method = Literal["dp", "heuristic", "local", "brute"]
@@ -18,12 +18,27 @@ DEFAULT_MEMORY_BUDGET = 8 << 30
 
 def _plan(problem: Problem, method: str, res: dict[str, Any], elapsed: float) -> Plan:
     steps: list[Step] = []
+    visit_after = {int(after): int(d) for after, d in res.get("unloads", [])}
+    visits: list[DropoffVisit] = []
     at: int | None = None
-    for ai in res["sequence"]:
+    for i, ai in enumerate(res["sequence"]):
         a = problem.actions[ai]
-        nav = float(problem.start_nav[a.base] if at is None else problem.nav[at, a.base])
+        if at is None:
+            nav = float(problem.start_nav[a.base])
+        elif i in visit_after:
+            d = problem.dropoffs[visit_after[i]]
+            visits.append(
+                DropoffVisit(i, visit_after[i], float(d.to_nav[at]), float(d.unload_time))
+            )
+            nav = float(d.from_nav[a.base])
+        else:
+            nav = float(problem.nav[at, a.base])
         steps.append(Step(a.object, a.base, nav, a.cost, ai))
         at = a.base
+    n = len(steps)
+    if n in visit_after and at is not None:
+        d = problem.dropoffs[visit_after[n]]
+        visits.append(DropoffVisit(n, visit_after[n], float(d.to_nav[at]), float(d.unload_time)))
     end = None
     if problem.end_nav is not None and at is not None:
         end = float(problem.end_nav[at])
@@ -36,6 +51,7 @@ def _plan(problem: Problem, method: str, res: dict[str, Any], elapsed: float) ->
         end_nav=end,
         solve_time_s=elapsed,
         stats=dict(res["stats"]),
+        dropoffs=visits,
     )
 
 
@@ -70,12 +86,14 @@ def solve(
         The plan; ``optimal`` is true only when proven. When blockers make some objects
         impossible to clear (a cycle, or a chain ending in one), the plan clears the
         largest clearable set (its cost, bound and optimality are over that set) and
-        lists the rest in ``plan.left`` with a reason each.
+        lists the rest in ``plan.left`` with a reason each. With a tray, ``plan.dropoffs``
+        holds the drop-off visits (placed optimally by ``"dp"``).
 
     Raises
     ------
     UserInputError
-        Unknown method, bad limits, or an instance beyond the solver's memory budget.
+        Unknown method, bad limits, an instance beyond the solver's memory budget, or a
+        capacity that the objects cannot fit without a drop-off ("infeasible").
     """
     if method not in METHODS:
         raise UserInputError(f"method {method!r} is unknown; choose one of {', '.join(METHODS)}")

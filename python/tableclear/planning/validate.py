@@ -5,6 +5,12 @@ an existing action taken only after its blockers are gone, each navigation time 
 total cost recomputed, and the claimed lower bound consistent with the cost. An object may
 be left on the table only when the plan lists it in ``left`` and it truly cannot be
 cleared, by the validator's own closure (not the solver's).
+
+With a tray it also checks the drop-off visits: each names an existing drop-off, none
+comes before the first grasp or right after another (the tray would be empty), the load
+since the last visit never exceeds the capacity, a problem with drop-offs ends with a
+final visit, and each visit's legs (``to_nav`` there, ``unload_time``, ``from_nav`` to
+the next base) are recomputed into the cost.
 """
 
 from __future__ import annotations
@@ -46,7 +52,11 @@ def clearable_objects(problem: Problem) -> set[int]:
     return done
 
 
-def recompute_cost(problem: Problem, actions: list[int]) -> float:
+def recompute_cost(
+    problem: Problem,
+    actions: list[int],
+    visits: list[tuple[int, int]] | None = None,
+) -> float:
     """Cost of a sequence of action indices, by the format's definition.
 
     Parameters
@@ -55,16 +65,35 @@ def recompute_cost(problem: Problem, actions: list[int]) -> float:
         The problem.
     actions
         Indices into ``problem.actions``, in grasp order (assumed valid).
+    visits
+        Drop-off visits ``(after, dropoff)``: after ``after`` grasps the robot goes to
+        the drop-off, unloads, and goes on to the next base (``after`` = N: the final
+        visit). Assumed valid.
     """
     start = [float(x) for x in problem.start_nav]
     nav = [[float(x) for x in row] for row in problem.nav]
+    drop = [
+        ([float(x) for x in d.to_nav], float(d.unload_time), [float(x) for x in d.from_nav])
+        for d in problem.dropoffs
+    ]
+    at_visit = dict(visits or [])
     cost = 0.0
     at: int | None = None
-    for ai in actions:
+    for i, ai in enumerate(actions):
         a = problem.actions[ai]
-        cost += (start[a.base] if at is None else nav[at][a.base]) + a.cost
+        if at is None:
+            cost += start[a.base]
+        elif i in at_visit:
+            to, unload, back = drop[at_visit[i]]
+            cost += to[at] + unload + back[a.base]
+        else:
+            cost += nav[at][a.base]
+        cost += a.cost
         at = a.base
-    if problem.end_nav is not None and at is not None:
+    if at is not None and len(actions) in at_visit:
+        to, unload, _ = drop[at_visit[len(actions)]]
+        cost += to[at] + unload
+    elif problem.end_nav is not None and at is not None:
         cost += float(problem.end_nav[at])
     return cost
 
@@ -92,7 +121,14 @@ def validate_plan(problem: Problem, plan: Plan, rel_tol: float = 1e-9) -> list[s
     seen: dict[int, int] = {}
     at: int | None = None
     total = 0.0
+    visits = {v.after: v for v in plan.dropoffs}
+    errors += _check_visits(problem, plan)
+    cap = problem.capacity
+    load = 0
     for i, s in enumerate(plan.sequence):
+        visit = visits.get(i) if i > 0 else None
+        if visit is not None and 0 <= visit.dropoff < len(problem.dropoffs):
+            load = 0
         if not 0 <= s.object < problem.num_objects:
             errors.append(f"step {i}: object {s.object} does not exist")
             continue
@@ -119,11 +155,29 @@ def validate_plan(problem: Problem, plan: Plan, rel_tol: float = 1e-9) -> list[s
         if not 0 <= s.base < problem.num_bases:
             errors.append(f"step {i}: base {s.base} does not exist")
             continue
-        expect_nav = start[s.base] if at is None else nav[at][s.base]
+        if visit is not None and at is not None and 0 <= visit.dropoff < len(problem.dropoffs):
+            d = problem.dropoffs[visit.dropoff]
+            to, back = float(d.to_nav[at]), float(d.from_nav[s.base])
+            if not _close(to, visit.nav, rel_tol):
+                errors.append(
+                    f"drop-off visit after step {i - 1}: nav {visit.nav} differs from the "
+                    f"problem's {to} (dropoffs[{visit.dropoff}].to_nav[{at}])"
+                )
+            total += to + float(d.unload_time)
+            expect_nav = back
+        else:
+            expect_nav = start[s.base] if at is None else nav[at][s.base]
         if not _close(expect_nav, s.nav, rel_tol):
             errors.append(f"step {i}: nav {s.nav} differs from the problem's {expect_nav}")
         total += expect_nav + a.cost
         at = s.base
+        load += a.load
+        if cap is not None and load > cap:
+            errors.append(
+                f"step {i}: the tray holds {load} slots after grasping "
+                f"{_name(problem, a.object)}, above the capacity {cap}"
+                + ("" if problem.dropoffs else " (the problem has no drop-off)")
+            )
     left: dict[int, int] = {}
     for j, x in enumerate(plan.left):
         n = x.get("object")
@@ -142,6 +196,16 @@ def validate_plan(problem: Problem, plan: Plan, rel_tol: float = 1e-9) -> list[s
     for n in range(problem.num_objects):
         if n not in seen and n not in left:
             errors.append(f"object {n} is never grasped")
+    last = visits.get(len(plan.sequence))
+    if last is not None and at is not None and 0 <= last.dropoff < len(problem.dropoffs):
+        d = problem.dropoffs[last.dropoff]
+        to = float(d.to_nav[at])
+        if not _close(to, last.nav, rel_tol):
+            errors.append(
+                f"final drop-off visit: nav {last.nav} differs from the problem's {to} "
+                f"(dropoffs[{last.dropoff}].to_nav[{at}])"
+            )
+        total += to + float(d.unload_time)
     if problem.end_nav is not None and at is not None:
         end = float(problem.end_nav[at])
         if plan.end_nav is None or not _close(end, plan.end_nav, rel_tol):
@@ -155,6 +219,42 @@ def validate_plan(problem: Problem, plan: Plan, rel_tol: float = 1e-9) -> list[s
         errors.append(f"lower_bound {plan.lower_bound} exceeds the cost {plan.cost}")
     if plan.optimal and not _close(plan.lower_bound, plan.cost, rel_tol):
         errors.append(f"claimed optimal but lower_bound {plan.lower_bound} < cost {plan.cost}")
+    return errors
+
+
+def _check_visits(problem: Problem, plan: Plan) -> list[str]:
+    """The structural defects of the plan's drop-off visits."""
+    errors: list[str] = []
+    n, k = len(plan.sequence), len(problem.dropoffs)
+    prev = 0
+    for j, v in enumerate(plan.dropoffs):
+        where = f"drop-off visit {j} (after {v.after} grasps)"
+        if not 0 <= v.dropoff < k:
+            errors.append(
+                f"{where}: drop-off {v.dropoff} does not exist"
+                + (f" (the problem has {k})" if k else " (the problem has none)")
+            )
+        elif not _close(float(problem.dropoffs[v.dropoff].unload_time), v.unload, 1e-9):
+            errors.append(
+                f"{where}: unload {v.unload} differs from the problem's "
+                f"{float(problem.dropoffs[v.dropoff].unload_time)}"
+            )
+        if v.after < 1:
+            errors.append(f"{where}: a visit before the first grasp unloads an empty tray")
+        elif v.after > n:
+            errors.append(f"{where}: the plan has only {n} grasps")
+        elif v.after <= prev:
+            errors.append(
+                f"{where}: follows another visit with no grasp in between (an empty tray)"
+                if v.after == prev
+                else f"{where}: visits are out of order"
+            )
+        prev = max(prev, v.after)
+    if k and n and prev != n:
+        errors.append(
+            "no final drop-off visit after the last grasp: with drop-offs every object must "
+            "be delivered"
+        )
     return errors
 
 
