@@ -192,6 +192,9 @@ impl Problem {
 
     /// The tray's tables over the original bases (`None` when the tray changes nothing).
     pub fn legs(&self) -> Option<Legs> {
+        if self.tray.is_plain() {
+            return None;
+        }
         let bases: Vec<usize> = (0..self.num_bases).collect();
         Legs::new(
             &self.tray,
