@@ -13,7 +13,7 @@ from shapely.geometry import LineString, Point
 from tableclear.costs.navigation import NavWorld, navigation_costs, reference_path
 from tableclear.costs.problem import compute_costs
 from tableclear.robot import default_robot
-from tableclear.scene import Room, Scene, random_scene
+from tableclear.scene import Obstacle, Scene, random_scene
 
 # Each test computes reachability afresh rather than reading an earlier test's cache.
 pytestmark = pytest.mark.usefixtures("private_cache")
@@ -21,10 +21,8 @@ pytestmark = pytest.mark.usefixtures("private_cache")
 
 def _scene_with_obstacle(seed: int) -> Scene:
     scene = random_scene(seed)
-    assert scene.room is not None
     box = [(1.3, -0.4), (1.8, -0.4), (1.8, 0.3), (1.3, 0.3)]
-    room = Room(bounds=scene.room.bounds, obstacles=[box])
-    return scene.model_copy(update={"room": room})
+    return scene.model_copy(update={"obstacles": [Obstacle(id="obstacle-1", polygon=box)]})
 
 
 def _free_poses(world: NavWorld, rng: np.random.Generator, n: int) -> np.ndarray:

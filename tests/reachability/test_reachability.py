@@ -112,12 +112,11 @@ def _scene_with(
         )
         assert cls in lib
     hx, hy = table[0] / 2 + 2, table[1] / 2 + 2
-    return Scene(
-        format="tableclear-scene/1",
-        table=Table(pose=(0.0, 0.0, 0.0), size=table),
-        objects=objs,
-        robot=RobotStart(start=(hx - 0.8, hy - 0.8, 0.0)),
-        room=Room(bounds=[(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)], obstacles=list(obstacles)),
+    return Scene.from_v1(
+        Table(pose=(0.0, 0.0, 0.0), size=table),
+        objs,
+        RobotStart(start=(hx - 0.8, hy - 0.8, 0.0)),
+        Room(bounds=[(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)], obstacles=list(obstacles)),
     )
 
 

@@ -227,7 +227,7 @@ def demo_cmd(
     wm = WorldModel(rig)
     for step in detector.frames(frames):
         wm.update(step)
-    result = wm.to_scene(truth.table, truth.robot, truth.room)
+    result = wm.to_scene(truth.table, truth.robot, truth.room, truth.obstacles)
     est = check_scene(result.scene, "<world model scene>")
     if truth.objects and not est.objects:
         raise UserInputError(

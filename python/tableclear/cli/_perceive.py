@@ -49,7 +49,7 @@ def _workspace(rig: CameraRig, template: Path | None, cameras: Path | None) -> S
             "give --template SCENE for the table, robot start and room"
         )
     w = rig.workspace
-    return Scene(format="tableclear-scene/1", table=w.table, objects=[], robot=w.robot, room=w.room)
+    return Scene.from_v1(w.table, [], w.robot, w.room)
 
 
 @app.command("perceive")
@@ -136,7 +136,7 @@ def perceive_cmd(
         err_console.print(
             f"[yellow]warning:[/] {warnings[0] - MAX_WARNINGS_SHOWN} more stream warnings"
         )
-    result = wm.to_scene(base.table, base.robot, base.room)
+    result = wm.to_scene(base.table, base.robot, base.room, base.obstacles)
     for note in result.notes:
         console.print(f"note: {note}", highlight=False)
     scene = check_scene(result.scene, str(output))

@@ -43,6 +43,7 @@ def robot_summary(robot: RobotModel) -> Table:
         "gripper",
         f"{g.model}, TCP {g.tcp.position[2]:.3f} m from flange, close {g.close_time:g} s, open {g.open_time:g} s",
     )
+    t.add_row("tray", f"{robot.tray.slots} slots")
     return t
 
 

@@ -12,9 +12,11 @@ from tableclear.cli._app import app, console
 from tableclear.errors import UserInputError
 from tableclear.scene import load_scene, random_scene
 from tableclear.scene.generate import CLUTTER_MODES, Clutter
+from tableclear.scene.schema import SCENE_FORMAT_V1, SCENE_FORMAT_V2
 
 scene_app = typer.Typer(
-    help="Generate and check scene files (tableclear-scene/1).", no_args_is_help=True
+    help="Generate, check and migrate scene files (tableclear-scene/1 and /2).",
+    no_args_is_help=True,
 )
 app.add_typer(scene_app, name="scene")
 
@@ -63,4 +65,24 @@ def random_cmd(
 def check_cmd(file: Annotated[Path, typer.Argument(help="Scene file (.yaml or .json).")]) -> None:
     """Validate a scene file: exit 0 when valid, else exit 2 with one line per error."""
     scene = load_scene(str(file))
-    console.print(f"{file}: valid ({len(scene.objects)} objects)")
+    counts = [("objects", len(scene.objects))]
+    if scene.format != SCENE_FORMAT_V1:
+        counts = [("tables", len(scene.tables)), *counts]
+        counts += [("drop-offs", len(scene.dropoffs)), ("obstacles", len(scene.obstacles))]
+    parts = [f"{n} {what if n != 1 else what[:-1]}" for what, n in counts]
+    console.print(f"{file}: valid {scene.format} ({', '.join(parts)})")
+
+
+@scene_app.command("migrate")
+def migrate_cmd(
+    file: Annotated[Path, typer.Argument(help="Scene file to read (.yaml or .json).")],
+    output: Annotated[
+        Path, typer.Option("-o", "--output", help="Scene file to write (.yaml or .json).")
+    ],
+) -> None:
+    """Write a scene as tableclear-scene/2, with the same meaning (a /1 scene's tray is
+    written as unlimited). The input must be a valid scene; the output is written atomically."""
+    scene = load_scene(str(file))
+    was = scene.format
+    scene.migrated().save(output)
+    console.print(f"wrote {output}: {was} -> {SCENE_FORMAT_V2}")

@@ -61,9 +61,9 @@ class NavWorld:
     Attributes
     ----------
     pieces
-        Convex grown obstacles (table first), counter-clockwise.
+        Convex grown obstacles (tables first, in the scene's order), counter-clockwise.
     obstacles
-        The real obstacles the footprint must not touch (table, room obstacles).
+        The real obstacles the footprint must not touch (tables, obstacles of any height).
     room, free_room
         The room bounds and the bounds shrunk by the circumradius (None when unbounded).
     nodes
@@ -82,9 +82,11 @@ class NavWorld:
     def of(cls, scene: Scene, robot: RobotModel) -> NavWorld:
         """The free plane of ``scene`` for ``robot``'s base."""
         r = robot.base.circumradius
-        table = scene.table.polygon()
-        room_obs = scene.room.obstacle_polygons() if scene.room is not None else []
-        obstacles = (table, *room_obs)
+        # Every table and every obstacle, whatever its height: all of them block the base.
+        obstacles = (
+            *(t.polygon() for t in scene.tables),
+            *(o.shape() for o in scene.obstacles),
+        )
         pieces = []
         for p in obstacles:
             hull = MultiPoint(list(p.exterior.coords)).convex_hull
@@ -135,6 +137,12 @@ class NavWorld:
         target = nearest_points(room.difference(blocked), pt)[0]
         q = np.array([target.x, target.y])
         return q, float(np.hypot(*(q - np.asarray(p[:2], dtype=np.float64))))
+
+    def start_point(self, start: FloatArray) -> FloatArray:
+        """Where the base leaves the start pose (3,) from: its docking point, or the nearest
+        point where it can turn when it is boxed in (see :func:`navigation_costs`)."""
+        pts, _, ok = self.docking(np.asarray(start, dtype=np.float64).reshape(1, 3))
+        return pts[0] if ok[0] else self.nearest_free(np.asarray(start, dtype=np.float64))[0]
 
     def connected(self, pts: FloatArray, start: FloatArray) -> BoolArray:
         """Whether free points (N, 2) lie on the same piece of free floor as ``start`` (2,).

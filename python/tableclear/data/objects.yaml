@@ -39,6 +39,9 @@ classes:
       - {name: side-back, position: [0.0, -0.025, 0.150], orientation: [-0.5, -0.5, -0.5, 0.5]}
   024_bowl:
     shape: {type: cylinder, radius: 0.0795, height: 0.053}
+    # A bowl is wide (159 mm): it takes two of the tray's slots (every other class takes one,
+    # the default).
+    tray_slots: 2
     grasps:
       # Rim grasps from above: the fingers pinch the bowl's wall 1 cm inside its rim, at four
       # places around it.

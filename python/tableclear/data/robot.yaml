@@ -51,6 +51,11 @@ tray:
   # Where grasped objects are put: the TCP pose for a release, in the mobile base frame,
   # above a tray on the back half of the base's top (tool pointing down).
   place: {position: [-0.20, 0.0, 0.60], orientation: [1.0, 0.0, 0.0, 0.0]}
+  # Slots on the tray (an integer >= 1, or "unlimited"): a mug or a box takes one, a bowl two
+  # (the object library's tray_slots). A full tray must be emptied at a drop-off of the
+  # scene. A tableclear-scene/1 scene ignores it (its tray is unlimited); a /2 scene's
+  # robot.tray_slots overrides it.
+  slots: 4
 
 collision:
   # Capsules bounding the arm and gripper, for arm-vs-table and arm-vs-base checks. Each is

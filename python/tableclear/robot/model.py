@@ -14,7 +14,7 @@ from typing import Literal
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 from shapely.geometry import Polygon
 
 from tableclear._files import read_yaml, validate_file_data
@@ -143,9 +143,20 @@ class GripperSpec(_Model):
 
 
 class TraySpec(_Model):
-    """Where grasped objects are released: the TCP pose in the mobile base frame."""
+    """The tray: where grasped objects are released (the TCP pose in the mobile base frame)
+    and how many slots it has (an integer >= 1, or ``"unlimited"``)."""
 
     place: PoseSpec
+    slots: int | Literal["unlimited"] = 4
+
+    @field_validator("slots")
+    @classmethod
+    def _slots(cls, v: int | Literal["unlimited"]) -> int | Literal["unlimited"]:
+        if isinstance(v, int) and v < 1:
+            raise ValueError(
+                f"a tray holds at least 1 slot, got {v}; give an integer >= 1 or 'unlimited'"
+            )
+        return v
 
 
 class CapsuleSpec(_Model):

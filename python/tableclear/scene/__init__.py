@@ -3,6 +3,8 @@
 from tableclear.scene.generate import random_scene
 from tableclear.scene.library import Grasp, ObjectClass, ObjectLibrary, default_library
 from tableclear.scene.schema import (
+    Dropoff,
+    Obstacle,
     RobotStart,
     Room,
     Scene,
@@ -27,9 +29,11 @@ def load_scene(path: str, check: bool = True) -> Scene:
 
 
 __all__ = [
+    "Dropoff",
     "Grasp",
     "ObjectClass",
     "ObjectLibrary",
+    "Obstacle",
     "RobotStart",
     "Room",
     "Scene",

@@ -183,10 +183,4 @@ def random_scene(
             break
     else:  # pragma: no cover - the room is far larger than the base
         raise UserInputError("cannot find a free start pose for the robot")
-    return Scene(
-        format="tableclear-scene/1",
-        table=table,
-        objects=objects,
-        robot=RobotStart(start=(x, y, yaw)),
-        room=room,
-    )
+    return Scene.from_v1(table, objects, RobotStart(start=(x, y, yaw)), room)

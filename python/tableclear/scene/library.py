@@ -41,6 +41,7 @@ class _ClassEntry(BaseModel):
     model_config = ConfigDict(extra="forbid")
     shape: _BoxShape | _CylinderShape = Field(discriminator="type")
     grasps: list[_GraspEntry] = Field(min_length=1)
+    tray_slots: int = Field(default=1, ge=1, description="Tray slots one object takes.")
 
 
 class _LibraryFile(BaseModel):
@@ -70,6 +71,8 @@ class ObjectClass:
     size: Vec3
     """Box extents (x, y, z), or (diameter, diameter, height) for a cylinder, m."""
     grasps: tuple[Grasp, ...]
+    tray_slots: int = 1
+    """Slots of the robot's tray one object of the class takes."""
 
     @property
     def height(self) -> float:
@@ -132,5 +135,5 @@ def default_library() -> ObjectLibrary:
             )
             for g in entry.grasps
         )
-        classes[name] = ObjectClass(name, kind, size, grasps)
+        classes[name] = ObjectClass(name, kind, size, grasps, entry.tray_slots)
     return ObjectLibrary(classes, raw.gripper_stroke)

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 from collections import Counter
+from itertools import combinations
 
+import numpy as np
 from shapely.geometry import MultiPoint, Polygon
 
 from tableclear.errors import UserInputError
 from tableclear.robot.model import RobotModel, default_robot
 from tableclear.scene.library import ObjectLibrary, default_library
-from tableclear.scene.schema import Scene, SceneObject
+from tableclear.scene.schema import SCENE_FORMAT_V1, Scene, SceneObject, Table
 
 REST_TOLERANCE = 0.005
 """How far (m) an object's lowest point may be from the table top and still rest on it."""
@@ -32,6 +34,161 @@ def object_bottom(obj: SceneObject, library: ObjectLibrary) -> float:
     return float((pts @ obj.T_world_object[:3, :3].T + obj.T_world_object[:3, 3])[:, 2].min())
 
 
+def _duplicates(ids: list[str], field: str, source: str) -> list[str]:
+    return [
+        f"{source}: {field}: id '{i}' is used {n} times; ids must be unique"
+        for i, n in Counter(ids).items()
+        if n > 1
+    ]
+
+
+def _object_table(
+    scene: Scene, i: int, obj: SceneObject, source: str
+) -> tuple[Table | None, str | None]:
+    """The table object ``i`` stands on, or None and the message saying why there is none."""
+    where = f"{source}: objects[{i}]"
+    if obj.table is not None:
+        try:
+            table = scene.table_by_id(obj.table)
+        except KeyError:
+            return None, (
+                f"{where}.table: '{obj.table}' is not a table of the scene; "
+                f"tables: {', '.join(t.id for t in scene.tables)}"
+            )
+        if table not in scene.tables_under(obj):
+            return None, (
+                f"{where}.table: object '{obj.id}' at {list(obj.position[:2])} is not on table "
+                f"'{obj.table}'; move it onto that table's top or name the table it is on"
+            )
+        return table, None
+    if len(scene.tables) == 1:  # its table (and if it is off it, the checks below say so)
+        return scene.tables[0], None
+    under = scene.tables_under(obj)
+    if len(under) == 1:
+        return under[0], None
+    if not under:
+        return None, (
+            f"{where}.position: object '{obj.id}' at {list(obj.position[:2])} is on no table; "
+            "move it onto a table's top"
+        )
+    return None, (
+        f"{where}.position: object '{obj.id}' at {list(obj.position[:2])} is over "
+        f"{len(under)} tables ({', '.join(t.id for t in under)}); name its table in "
+        f"objects[{i}].table"
+    )
+
+
+def _table_problems(scene: Scene, source: str) -> list[str]:
+    out = _duplicates([t.id for t in scene.tables], "tables", source)
+    polys = [t.polygon() for t in scene.tables]
+    for i, j in combinations(range(len(polys)), 2):
+        if polys[i].intersection(polys[j]).area > OVERLAP_AREA:
+            out.append(
+                f"{source}: tables[{j}]: table '{scene.tables[j].id}' overlaps tables[{i}] "
+                f"('{scene.tables[i].id}'); move them apart"
+            )
+    return out
+
+
+def _object_problems(
+    scene: Scene, source: str, lib: ObjectLibrary, capacity: int | None
+) -> list[str]:
+    out = _duplicates([o.id for o in scene.objects], "objects", source)
+    known: list[tuple[int, SceneObject, Polygon]] = []
+    for i, obj in enumerate(scene.objects):
+        where = f"{source}: objects[{i}]"
+        if obj.class_name not in lib:
+            out.append(
+                f"{where}.class: unknown class '{obj.class_name}'; known classes: {', '.join(lib.names)}"
+            )
+            continue
+        slots = lib[obj.class_name].tray_slots
+        if capacity is not None and slots > capacity:
+            out.append(
+                f"{where}.class: a '{obj.class_name}' takes {slots} tray slots, the tray holds "
+                f"{capacity}; raise robot.tray_slots (or the robot file's tray.slots)"
+            )
+        table, problem = _object_table(scene, i, obj, source)
+        if table is None:
+            out.append(str(problem))
+            continue
+        top = "the table top" if len(scene.tables) == 1 else f"the top of table '{table.id}'"
+        bottom = object_bottom(obj, lib)
+        if abs(bottom - table.top_height) > REST_TOLERANCE:
+            out.append(
+                f"{where}.position: object '{obj.id}' does not rest on {top}: its lowest point is at "
+                f"z = {bottom:.4f} m, the top at z = {table.top_height:.4f} m"
+            )
+        fp = object_footprint(obj, lib)
+        if not table.polygon().buffer(1e-6).contains(fp):
+            out.append(
+                f"{where}.position: object '{obj.id}' at {list(obj.position[:2])} overhangs {top}; "
+                "move it inside the table's outline"
+            )
+        for j, other, ofp in known:
+            if fp.intersection(ofp).area > OVERLAP_AREA:
+                out.append(f"{where}: object '{obj.id}' overlaps objects[{j}] ('{other.id}')")
+        known.append((i, obj, fp))
+    return out
+
+
+def _blockers(scene: Scene) -> list[tuple[str, Polygon]]:
+    """What the base's footprint must not touch: every table and obstacle (all heights)."""
+    single = len(scene.tables) == 1 and scene.format == SCENE_FORMAT_V1
+    out = [("the table" if single else f"table '{t.id}'", t.polygon()) for t in scene.tables]
+    for k, ob in enumerate(scene.obstacles):
+        name = f"room.obstacles[{k}]" if scene.format == SCENE_FORMAT_V1 else f"obstacle '{ob.id}'"
+        out.append((name, ob.shape()))
+    return out
+
+
+def _pose_problems(
+    scene: Scene, rob: RobotModel, pose: tuple[float, float, float], where: str
+) -> list[str]:
+    """A base pose whose footprint is not clear of the tables, obstacles and walls."""
+    out: list[str] = []
+    foot = rob.base.footprint_polygon(*pose)
+    for name, poly in _blockers(scene):
+        if foot.intersects(poly):
+            out.append(f"{where}: the base at {list(pose)} collides with {name}")
+    bounds = scene.room.bounds_polygon() if scene.room is not None else None
+    if bounds is not None and not bounds.contains(foot):
+        out.append(f"{where}: the base at {list(pose)} is not inside room.bounds")
+    return out
+
+
+def _dropoff_problems(scene: Scene, source: str, rob: RobotModel) -> list[str]:
+    out = _duplicates([d.id for d in scene.dropoffs], "dropoffs", source)
+    clear: list[int] = []
+    for i, d in enumerate(scene.dropoffs):
+        problems = _pose_problems(scene, rob, d.pose, f"{source}: dropoffs[{i}].pose")
+        out += [f"{p}; move drop-off '{d.id}' to free floor" for p in problems]
+        if not problems:
+            clear.append(i)
+    if clear:
+        from tableclear.costs.navigation import NavWorld  # the navigation model decides
+
+        world = NavWorld.of(scene, rob)
+        poses = np.array([scene.dropoffs[i].pose for i in clear])
+        dock, _, ok = world.docking(poses)
+        start = world.start_point(np.asarray(scene.robot.start, dtype=np.float64))
+        linked = world.connected(dock, start) & ok
+        for i, reach, docked in zip(clear, linked, ok, strict=True):
+            d = scene.dropoffs[i]
+            if not docked:
+                out.append(
+                    f"{source}: dropoffs[{i}].pose: the base cannot reach drop-off '{d.id}' at "
+                    f"{list(d.pose)}: it can neither turn there nor drive straight in along its "
+                    "heading; give it more free floor or turn the pose"
+                )
+            elif not reach:
+                out.append(
+                    f"{source}: dropoffs[{i}].pose: drop-off '{d.id}' at {list(d.pose)} is cut off "
+                    "from the robot's start by tables, obstacles or walls; move it or clear a way"
+                )
+    return out
+
+
 def scene_problems(
     scene: Scene,
     source: str = "<scene>",
@@ -41,52 +198,11 @@ def scene_problems(
     """Every semantic problem of a scene, one message each (empty when the scene is valid)."""
     lib = library or default_library()
     rob = robot or default_robot()
-    out: list[str] = []
-    for oid, n in Counter(o.id for o in scene.objects).items():
-        if n > 1:
-            out.append(f"{source}: objects: id '{oid}' is used {n} times; ids must be unique")
-    table = scene.table.polygon()
-    known: list[tuple[int, SceneObject, Polygon]] = []
-    for i, obj in enumerate(scene.objects):
-        where = f"{source}: objects[{i}]"
-        if obj.class_name not in lib:
-            out.append(
-                f"{where}.class: unknown class '{obj.class_name}'; known classes: {', '.join(lib.names)}"
-            )
-            continue
-        bottom = object_bottom(obj, lib)
-        if abs(bottom - scene.table.top_height) > REST_TOLERANCE:
-            out.append(
-                f"{where}.position: object '{obj.id}' does not rest on the table top: its lowest point is at "
-                f"z = {bottom:.4f} m, the top at z = {scene.table.top_height:.4f} m"
-            )
-        fp = object_footprint(obj, lib)
-        if not table.buffer(1e-6).contains(fp):
-            out.append(
-                f"{where}.position: object '{obj.id}' at {list(obj.position[:2])} overhangs the table top; "
-                "move it inside the table's outline"
-            )
-        for j, other, ofp in known:
-            if fp.intersection(ofp).area > OVERLAP_AREA:
-                out.append(f"{where}: object '{obj.id}' overlaps objects[{j}] ('{other.id}')")
-        known.append((i, obj, fp))
-    x, y, yaw = scene.robot.start
-    foot = rob.base.footprint_polygon(x, y, yaw)
-    if foot.intersects(table):
-        out.append(
-            f"{source}: robot.start: the base at {list(scene.robot.start)} collides with the table"
-        )
-    if scene.room is not None:
-        bounds = scene.room.bounds_polygon()
-        if bounds is not None and not bounds.contains(foot):
-            out.append(
-                f"{source}: robot.start: the base at {list(scene.robot.start)} is not inside room.bounds"
-            )
-        for k, obstacle in enumerate(scene.room.obstacle_polygons()):
-            if foot.intersects(obstacle):
-                out.append(
-                    f"{source}: robot.start: the base at {list(scene.robot.start)} collides with room.obstacles[{k}]"
-                )
+    out = _table_problems(scene, source)
+    out += _duplicates([o.id for o in scene.obstacles], "obstacles", source)
+    out += _object_problems(scene, source, lib, scene.tray_capacity(rob.tray.slots))
+    out += _pose_problems(scene, rob, scene.robot.start, f"{source}: robot.start")
+    out += _dropoff_problems(scene, source, rob)
     return out
 
 

@@ -23,7 +23,7 @@ from tableclear.geometry import (
     yaw_of_matrix,
 )
 from tableclear.scene.library import ObjectLibrary, default_library
-from tableclear.scene.schema import RobotStart, Room, Scene, SceneObject, Table
+from tableclear.scene.schema import Obstacle, RobotStart, Room, Scene, SceneObject, Table
 from tableclear.scene.validate import object_footprint
 from tableclear.worldmodel.anchoring import Anchor, Anchoring, AnchoringParams
 from tableclear.worldmodel.association import Clusters, Similarity, associate_cameras
@@ -235,7 +235,11 @@ class WorldModel:
         return self.anchoring.snapshot(confirmed_only)
 
     def to_scene(
-        self, table: Table, robot_start: RobotStart, room: Room | None = None
+        self,
+        table: Table,
+        robot_start: RobotStart,
+        room: Room | None = None,
+        obstacles: Sequence[Obstacle] = (),
     ) -> SceneResult:
         """A planner scene of the confirmed anchors on ``table``.
 
@@ -313,13 +317,9 @@ class WorldModel:
                 notes.append(f"{o.id} ({o.class_name}) does not fit on the table: left out")
                 continue
             out.append(o)
-        scene = Scene(
-            format="tableclear-scene/1",
-            table=table,
-            objects=out,
-            robot=robot_start,
-            room=room,
-        )
+        scene = Scene.from_v1(table, out, robot_start, room)
+        if obstacles:
+            scene = scene.model_copy(update={"obstacles": [*scene.obstacles, *obstacles]})
         return SceneResult(scene, notes)
 
 

@@ -1,0 +1,65 @@
+"""``tableclear scene migrate`` and ``scene check`` on both scene versions."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+
+from rooms import room_scene
+from tableclear import load_scene
+from tableclear.scene.schema import SCENE_FORMAT_V2
+
+
+def run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-c", "from tableclear.cli import main; main()", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_migrate_writes_v2_with_the_same_meaning(tmp_path: Path) -> None:
+    src, dst = tmp_path / "s.yaml", tmp_path / "m.json"
+    assert run("scene", "random", "--seed", "2", "-o", str(src)).returncode == 0
+    out = run("scene", "migrate", str(src), "-o", str(dst))
+    assert out.returncode == 0, out.stderr
+    assert "tableclear-scene/1 -> tableclear-scene/2" in out.stdout
+    v1, v2 = load_scene(str(src)), load_scene(str(dst))
+    assert v2.format == SCENE_FORMAT_V2 and v2.robot.tray_slots == "unlimited"
+    assert v2 == v1.migrated()
+    check = run("scene", "check", str(dst))
+    text = " ".join(check.stdout.split())  # rich wraps long lines
+    assert check.returncode == 0
+    assert "valid tableclear-scene/2 (1 table, 5 objects, 0 drop-offs, 0 obstacles)" in text
+
+
+def test_migrate_bad_input_exits_2_and_writes_nothing(tmp_path: Path) -> None:
+    src, dst = tmp_path / "s.yaml", tmp_path / "m.yaml"
+    src.write_text("format: tableclear-scene/1\ntable: {pose: [0, 0, 0], size: [1, -1, 1]}\n")
+    out = run("scene", "migrate", str(src), "-o", str(dst))
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert f"{src}: table.size" in " ".join(out.stderr.split())
+    assert not dst.exists()
+    missing = run("scene", "migrate", str(tmp_path / "nope.yaml"), "-o", str(dst))
+    assert missing.returncode == 2 and "Traceback" not in missing.stderr
+
+
+def test_check_of_a_bad_room_exits_2_naming_each_problem(tmp_path: Path) -> None:
+    data = room_scene()
+    data["tables"].append(dict(data["tables"][0]))  # duplicate id, overlapping
+    data["robot"]["tray_slots"] = 0
+    f = tmp_path / "r.yaml"
+    f.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = run("scene", "check", str(f))
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert f"{f}: robot.tray_slots" in " ".join(out.stderr.split())
+    data["robot"]["tray_slots"] = 2
+    f.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = run("scene", "check", str(f))
+    assert out.returncode == 2
+    assert "tables: id 't1' is used 2 times" in " ".join(out.stderr.split())
+    assert "tables[2]: table 't1' overlaps tables[0] ('t1')" in " ".join(out.stderr.split())
