@@ -26,18 +26,63 @@ def _pyplot() -> Any:
     return plt
 
 
+def draw_room(ax: Any, scene: Scene, legend: bool = False) -> None:
+    """Room bounds, every table, obstacle and drop-off of ``scene`` on a top-down axis.
+
+    Tables are labelled by id when there are several; obstacles with a height (the arm may
+    pass over them) are lighter and labelled with it; drop-offs are the base pose's arrow.
+    """
+    if scene.room is not None and scene.room.bounds is not None:
+        bx, by = zip(*[*scene.room.bounds, scene.room.bounds[0]], strict=True)
+        ax.plot(bx, by, color="#555555", lw=1.0, zorder=0)
+    for i, t in enumerate(scene.tables):
+        tx, ty = t.polygon().exterior.xy
+        label = "table" if legend and i == 0 else None
+        ax.fill(tx, ty, color="#d9c7a3", ec="#8a6d3b", lw=1.5, zorder=1, label=label)
+        if len(scene.tables) > 1:
+            minx, _, _, maxy = t.polygon().bounds
+            ax.annotate(
+                t.id,
+                (minx + 0.03, maxy - 0.03),
+                fontsize=7,
+                color="#8a6d3b",
+                ha="left",
+                va="top",
+                zorder=5,
+            )
+    for ob in scene.obstacles:
+        ox, oy = ob.shape().exterior.xy
+        low = ob.height is not None
+        ax.fill(ox, oy, color="#cccccc" if low else "#999999", ec="#555555", zorder=1)
+        if low:
+            c = ob.shape().centroid
+            ax.annotate(f"{ob.height:g} m", (c.x, c.y), fontsize=6, ha="center", va="center")
+    for i, d in enumerate(scene.dropoffs):
+        x, y, yaw = d.pose
+        ax.annotate(
+            "",
+            (x + 0.3 * np.cos(yaw), y + 0.3 * np.sin(yaw)),
+            (x, y),
+            arrowprops={"arrowstyle": "->", "color": "#2ca02c", "lw": 2},
+        )
+        label = "drop-off" if legend and i == 0 else None
+        ax.plot([x], [y], "D", color="#2ca02c", ms=6, zorder=4, label=label)
+        ax.annotate(
+            d.id,
+            (x, y),
+            xytext=(0, -10),
+            textcoords="offset points",
+            fontsize=7,
+            ha="center",
+            color="#2ca02c",
+        )
+
+
 def draw_scene(ax: Any, scene: Scene, color: str = "#4a6fa5", alpha: float = 1.0) -> None:
-    """Table, room obstacles and object footprints of ``scene`` on a top-down axis."""
+    """Room, tables, obstacles, drop-offs and object footprints of ``scene`` on a top-down
+    axis."""
     lib = default_library()
-    tx, ty = scene.table.polygon().exterior.xy
-    ax.fill(tx, ty, color="#d9c7a3", ec="#8a6d3b", lw=1.5, zorder=1)
-    if scene.room is not None:
-        if scene.room.bounds is not None:
-            bx, by = zip(*[*scene.room.bounds, scene.room.bounds[0]], strict=True)
-            ax.plot(bx, by, color="#555555", lw=1.0, zorder=0)
-        for obs in scene.room.obstacle_polygons():
-            ox, oy = obs.exterior.xy
-            ax.fill(ox, oy, color="#999999", ec="#555555", zorder=1)
+    draw_room(ax, scene)
     for o in scene.objects:
         if o.class_name in lib:
             fx, fy = object_footprint(o, lib).exterior.xy

@@ -17,6 +17,7 @@ from tableclear.errors import UserInputError
 from tableclear.reachability.cache import NpzCache
 from tableclear.reachability.candidates import grid_problems
 from tableclear.scene import load_scene
+from tableclear.scene.schema import SCENE_FORMAT_V1
 
 LambdaOpt = Annotated[
     float, typer.Option("--lambda", help="Translation step λ of the base pose grid, m.")
@@ -89,16 +90,35 @@ def costs_cmd(
     """Per object: candidate base poses and pick times; optionally plot them."""
     costs = _costs(scene, lam, phi, no_cache, margin, geometry_blind)
     t = Table(title=f"{scene}: λ = {lam:g} m, φ = {phi:g}°, K = {len(costs.bases)} base poses")
-    for col in ("object", "class", "bases", "min pick (s)", "median pick (s)"):
+    s = costs.scene
+    rooms = len(s.tables) > 1
+    for col in ("object", "class", *(["table"] if rooms else []), "bases"):
         t.add_column(col)
-    for o in costs.objects:
+    for col in ("min pick (s)", "median pick (s)"):
+        t.add_column(col)
+    for o, obj in zip(costs.objects, s.objects, strict=True):
+        on = [s.table_of(obj).id] if rooms else []
         if o.reachable:
             t.add_row(
-                o.id, o.class_name, str(o.num_bases), f"{o.min_time:.2f}", f"{o.median_time:.2f}"
+                o.id,
+                o.class_name,
+                *on,
+                str(o.num_bases),
+                f"{o.min_time:.2f}",
+                f"{o.median_time:.2f}",
             )
         else:
-            t.add_row(o.id, o.class_name, "0", "unreachable", "-")
+            t.add_row(o.id, o.class_name, *on, "0", "unreachable", "-")
     console.print(t)
+    if s.format != SCENE_FORMAT_V1:
+        cap = "unlimited" if costs.capacity is None else f"{costs.capacity} slots"
+        console.print(f"tray: {cap}", highlight=False)
+    for d in costs.dropoffs:
+        near = f", nearest base {float(d.to_nav.min()):.1f} s away" if len(d.to_nav) else ""
+        console.print(
+            f"drop-off {d.id}: {d.start_nav:.1f} s from the start{near}, unload {d.unload_time:g} s",
+            highlight=False,
+        )
     _report_unreachable(costs)
     if costs.collisions.get("objects"):
         blocked = sum(1 for b in costs.action_blockers if b)

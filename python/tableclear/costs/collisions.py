@@ -17,6 +17,7 @@ geometry-blind plans and for the executor.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -31,7 +32,7 @@ from tableclear.reachability.objects import (
     PickChecker,
     grasp_width,
     payload_box,
-    table_box,
+    scene_boxes,
 )
 from tableclear.robot.model import RobotModel
 from tableclear.scene.library import ObjectLibrary
@@ -179,10 +180,13 @@ def check_motions(
     motions: PickMotions,
     obstacles: ObjectObstacles,
     full: bool = False,
+    fixed: Sequence[tuple[FloatArray, FloatArray]] | None = None,
 ) -> CollisionResult:
     """Check every pick against ``obstacles`` (scene order; each pick's own object is
-    skipped), and, when the checker has its robot checks, the table, the base and the arm
-    itself. ``full``: report the objects hit even by motions that are excluded."""
+    skipped), against the ``fixed`` boxes, and, when the checker has its robot checks, the
+    base and the arm itself. ``fixed`` defaults to every table and obstacle of the scene
+    (:func:`~tableclear.reachability.objects.scene_boxes`) with the robot checks, none
+    without. ``full``: report the objects hit even by motions that are excluded."""
     n = len(motions.obj)
     if n == 0:
         return CollisionResult(np.zeros(0, np.uint8), np.zeros((0, len(obstacles)), bool), 0)
@@ -207,7 +211,7 @@ def check_motions(
         T_flange,
         half,
         width,
-        fixed=[table_box(scene.table)] if checker.robot_checks else [],
+        fixed=fixed if fixed is not None else scene_boxes(scene) if checker.robot_checks else [],
         full=full,
     )
     return CollisionResult(res.excluded, res.hits, res.configs_checked)

@@ -22,7 +22,7 @@ asymmetric (turning around takes time).
 from __future__ import annotations
 
 import heapq
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
@@ -306,6 +306,9 @@ class NavCosts:
         (K, 2) docking points and (K,) straight docking drives, m.
     warnings
         Approximations made (a boxed-in start pose).
+    extra_start, extra_to, extra_from
+        For D extra poses (the drop-offs), (D,) seconds from the start, (D, K) from base k
+        to pose d (``extra_to[d, k]``) and (D, K) from pose d to base k.
     """
 
     matrix: FloatArray
@@ -313,21 +316,33 @@ class NavCosts:
     dock_point: FloatArray
     dock_length: FloatArray
     warnings: list[str]
+    extra_start: FloatArray = field(default_factory=lambda: np.zeros(0))
+    extra_to: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
+    extra_from: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
+    extra_between: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
 
 
-def navigation_costs(world: NavWorld, bases: FloatArray, start: FloatArray) -> NavCosts:
-    """Travel times between navigable base poses (K, 3) and from ``start`` (3,).
+def navigation_costs(
+    world: NavWorld, bases: FloatArray, start: FloatArray, extra: FloatArray | None = None
+) -> NavCosts:
+    """Travel times between navigable base poses (K, 3) and from ``start`` (3,); and
+    between the bases, the start and ``extra`` poses (D, 3, the drop-offs), reached the same
+    way (docking drives included).
 
     Raises
     ------
     ValueError
-        When a base or the start pose is not navigable (filter bases with
+        When a base, an extra or the start pose is not navigable (filter bases with
         :meth:`NavWorld.docking` first).
     """
-    poses = np.vstack([np.asarray(bases, dtype=np.float64).reshape(-1, 3), start])
+    bases = np.asarray(bases, dtype=np.float64).reshape(-1, 3)
+    more = np.zeros((0, 3)) if extra is None else np.asarray(extra, dtype=np.float64).reshape(-1, 3)
+    poses = np.vstack([bases, more, start])
     pts, s, ok = world.docking(poses)
-    if not ok[:-1].all():
+    if not ok[: len(bases)].all():
         raise ValueError("navigation_costs: some base poses are not navigable")
+    if not ok[len(bases) : -1].all():
+        raise ValueError("navigation_costs: some extra poses (drop-offs) are not navigable")
     warnings = []
     if not ok[-1]:
         # A start pose too close to a wall or the table to turn, with no straight way out.
@@ -343,11 +358,21 @@ def navigation_costs(world: NavWorld, bases: FloatArray, start: FloatArray) -> N
     b = world.robot.base
     dock = trapezoid(s, b.max_linear_speed, b.max_linear_acceleration)
     dock = np.where(s > 0, dock, 0.0)
-    k = len(poses) - 1
-    # The K x K block, then the start's row separately (no copy of a large matrix).
-    m = world.travel_rows(pts[:k], poses[:k, 2], dock[:k], np.arange(k, dtype=np.int64))
-    row = world.travel_rows(pts, poses[:, 2], dock, np.array([k], dtype=np.int64))
-    return NavCosts(m, row[0, :k].copy(), pts[:k], s[:k], warnings)
+    k, n = len(bases), len(poses) - 1
+    # The (K + D) x (K + D) block, then the start's row separately (no copy of a large matrix).
+    m = world.travel_rows(pts[:n], poses[:n, 2], dock[:n], np.arange(n, dtype=np.int64))
+    row = world.travel_rows(pts, poses[:, 2], dock, np.array([n], dtype=np.int64))
+    to, frm, st = m[:k, k:n].T.copy(), m[k:n, :k].copy(), row[0, k:n].copy()
+    # An extra pose that is a base pose (or the start) is already there: no docking out and
+    # back in (the kernel's zero diagonal, which only knows equal indices).
+    for d in range(n - k):
+        same = np.all(np.abs(bases - more[d]) < 1e-9, axis=1)
+        to[d, same], frm[d, same] = 0.0, 0.0
+        if np.all(np.abs(more[d] - np.asarray(start, dtype=np.float64)) < 1e-9):
+            st[d] = 0.0
+    out_m = m[:k, :k] if n == k else m[:k, :k].copy()
+    between = m[k:n, k:n].copy()
+    return NavCosts(out_m, row[0, :k].copy(), pts[:k], s[:k], warnings, st, to, frm, between)
 
 
 def reference_path(

@@ -14,25 +14,21 @@ from tableclear.scene.validate import object_footprint
 
 
 def plot_costs(costs: CostModel, path: str | Path, library: ObjectLibrary | None = None) -> Path:
-    """Draw table, objects and candidate base poses (arrows) coloured by their best pick time.
+    """Draw the tables, obstacles, drop-offs, objects and candidate base poses (arrows)
+    coloured by their best pick time.
 
     A base pose serving several objects takes the colour of its cheapest pick. Unreachable
     objects are outlined in red. The figure is written with matplotlib's Agg backend, in the
     format of the path's suffix (PNG without one), atomically.
     """
-    from tableclear.plots import _pyplot
+    from tableclear.plots import _pyplot, draw_room
 
     plt = _pyplot()
 
     lib = library or default_library()
     scene = costs.scene
     fig, ax = plt.subplots(figsize=(8, 6.5), dpi=110)
-    tx, ty = scene.table.polygon().exterior.xy
-    ax.fill(tx, ty, color="#d9c7a3", ec="#8a6d3b", lw=1.5, zorder=1, label="table")
-    if scene.room is not None:
-        for obs in scene.room.obstacle_polygons():
-            ox, oy = obs.exterior.xy
-            ax.fill(ox, oy, color="#999999", ec="#555555", zorder=1)
+    draw_room(ax, scene, legend=True)
     unreachable = {o.id for o in costs.unreachable}
     for o in scene.objects:
         fx, fy = object_footprint(o, lib).exterior.xy

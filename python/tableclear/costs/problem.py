@@ -24,6 +24,7 @@ from tableclear._core import __version__
 from tableclear._io import atomic_write
 from tableclear.costs.collisions import DEFAULT_MARGIN, DEFAULT_RESOLUTION
 from tableclear.costs.stages import (
+    DropoffCosts,
     action_stage,
     collision_stage,
     filter_stage,
@@ -111,6 +112,13 @@ class CostModel:
         Wall time of each stage, s.
     warnings
         Approximations the computation had to make (reported by the CLI and the export).
+    capacity
+        Slots on the robot's tray (None: unlimited; every ``tableclear-scene/1`` scene):
+        the scene's ``robot.tray_slots``, else the robot file's ``tray.slots``.
+    action_load
+        (A,) tray slots the action's object takes (its class's ``tray_slots``).
+    dropoffs
+        The scene's drop-offs with their navigation rows (same model and closure as ``nav``).
     """
 
     grid: GridSpec
@@ -136,6 +144,9 @@ class CostModel:
     collisions: dict[str, Any] = field(default_factory=dict)
     seconds: dict[str, float] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
+    capacity: int | None = None
+    action_load: IntArray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    dropoffs: list[DropoffCosts] = field(default_factory=list)
 
     @property
     def unreachable(self) -> list[ObjectReport]:
@@ -249,7 +260,7 @@ def compute_costs(
     blockers = [tuple(int(problem_object[b]) for b in np.flatnonzero(h)) for h in rows.hits]
     a_m = [float(cands[i].manipulability[r]) for i, r in pairs]
 
-    nav, start_nav, closed = navigation_stage(scene, poses.world, bases, close_nav, warnings)
+    nav, start_nav, closed, drops = navigation_stage(scene, poses.world, bases, close_nav, warnings)
     lap("navigation")
     seconds["total"] = clock[-1] - clock[0]
 
@@ -279,6 +290,11 @@ def compute_costs(
         collisions=collisions,
         seconds=seconds,
         warnings=warnings,
+        capacity=scene.tray_capacity(rob.tray.slots),
+        action_load=np.array(
+            [lib[scene.objects[n].class_name].tray_slots for n in rows.obj], dtype=np.int64
+        ),
+        dropoffs=drops,
     )
 
 
@@ -318,6 +334,35 @@ def _geometry_fields(costs: CostModel) -> dict[str, Any]:
     }
 
 
+def _tray_fields(costs: CostModel) -> dict[str, Any]:
+    """The optional tray fields of ``tableclear-problem/1``: ``capacity`` (only when the tray
+    is not unlimited) and ``dropoffs`` (only when the scene has some). A ``/1`` scene has
+    neither, so its export is unchanged."""
+    out: dict[str, Any] = {}
+    if costs.capacity is not None:
+        out["capacity"] = int(costs.capacity)
+    if costs.dropoffs:
+        out["dropoffs"] = [
+            {
+                "id": d.id,
+                "pose": [float(x) for x in d.pose],
+                "start_nav": float(d.start_nav),
+                "to_nav": [float(x) for x in d.to_nav],
+                "from_nav": [float(x) for x in d.from_nav],
+                "unload_time": float(d.unload_time),
+            }
+            for d in costs.dropoffs
+        ]
+    return out
+
+
+def _load_field(costs: CostModel, a: int) -> dict[str, Any]:
+    """An action's optional ``load``: only with a finite tray, and only when it is not 1."""
+    if costs.capacity is None or not len(costs.action_load) or int(costs.action_load[a]) == 1:
+        return {}
+    return {"load": int(costs.action_load[a])}
+
+
 def problem_dict(costs: CostModel, include_nav: bool = True) -> dict[str, Any]:
     """The cost model as plain ``tableclear-problem/1`` data, with its geometry fields.
 
@@ -339,6 +384,7 @@ def problem_dict(costs: CostModel, include_nav: bool = True) -> dict[str, Any]:
             "grasp_pose": pose_to_list(costs.action_T_world_tcp[a]),
             "manipulability": float(costs.action_manipulability[a]),
             **({"blockers": list(costs.action_blockers[a])} if costs.action_blockers[a] else {}),
+            **_load_field(costs, a),
         }
         for a in range(len(costs.action_time))
     ]
@@ -350,6 +396,7 @@ def problem_dict(costs: CostModel, include_nav: bool = True) -> dict[str, Any]:
         "nav": [[float(x) for x in r] for r in costs.nav] if include_nav else None,
         "actions": actions,
         "end_nav": None,
+        **_tray_fields(costs),
         **_geometry_fields(costs),
     }
 
@@ -389,7 +436,7 @@ def to_problem(costs: CostModel) -> Problem:
             int(costs.action_object[a]),
             int(costs.action_base[a]),
             float(costs.action_time[a]),
-            {"grasp": costs.action_grasp[a]},
+            {"grasp": costs.action_grasp[a], **_load_field(costs, a)},
             blockers=costs.action_blockers[a],
         )
         for a in range(len(costs.action_time))
@@ -400,6 +447,6 @@ def to_problem(costs: CostModel) -> Problem:
         costs.start_nav,
         costs.nav,
         actions,
-        extra=_geometry_fields(costs),
+        extra={**_tray_fields(costs), **_geometry_fields(costs)},
         source=f"costs of the scene (λ = {costs.grid.lam:g} m)",
     )

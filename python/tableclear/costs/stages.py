@@ -1,8 +1,10 @@
 """The stages of the cost computation, in the order :func:`~tableclear.costs.problem.compute_costs`
-runs them: reachability (candidate base poses per grasp, cached), filters (room, obstacles,
-navigability), actions (every candidate pick), collisions (whole pick motions: exclusions and
-blockers, :mod:`tableclear.costs.collisions`), reduce (the undominated actions per object
-and base pose) and navigation (travel times).
+runs them: reachability (candidate base poses per grasp, each against its own table, cached),
+filters (room, every table and obstacle, navigability), actions (every candidate pick),
+collisions (whole pick motions: exclusions by the other tables and the obstacles below their
+heights, blockers, :mod:`tableclear.costs.collisions`), reduce (the undominated actions per
+object and base pose) and navigation (travel times among the bases, the start and the
+drop-offs).
 
 Between stages the candidates travel as :class:`_Rows`, parallel arrays with one row per
 (object, grasp, base pose).
@@ -26,20 +28,31 @@ from tableclear.costs.collisions import (
     settle_unreachable,
 )
 from tableclear.costs.navigation import NavWorld, navigation_costs
+from tableclear.errors import UserInputError
 from tableclear.geometry import FloatArray, IntArray
 from tableclear.reachability.cache import NpzCache
-from tableclear.reachability.candidates import GraspCandidates, GridSpec, grasp_candidates
-from tableclear.reachability.objects import ObjectObstacles, PickChecker, grasp_payload
+from tableclear.reachability.candidates import (
+    GraspCandidates,
+    GridSpec,
+    grasp_candidates_on_tables,
+)
+from tableclear.reachability.objects import (
+    ObjectObstacles,
+    PickChecker,
+    grasp_payload,
+    scene_boxes,
+)
 from tableclear.robot.model import RobotModel
 from tableclear.scene.library import ObjectLibrary
-from tableclear.scene.schema import Scene
+from tableclear.scene.schema import Dropoff, Scene
 
 NAV_CLOSURE_MAX = 1000
 """Largest K for which the navigation matrix gets its min-plus closure (O(K^3))."""
 
 
 def _footprints_clear(scene: Scene, robot: RobotModel, poses: FloatArray) -> npt.NDArray[np.bool_]:
-    """Footprints inside the room and clear of the room's obstacles (the table is done)."""
+    """Footprints inside the room and clear of every table and every obstacle, whatever its
+    height (the reachability stage only knew the grasp's own table)."""
     b = robot.base
     hx, hy = b.length / 2, b.width / 2
     local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
@@ -48,12 +61,12 @@ def _footprints_clear(scene: Scene, robot: RobotModel, poses: FloatArray) -> npt
     wy = poses[:, None, 1] + s[:, None] * local[:, 0] + c[:, None] * local[:, 1]
     rects = shapely.polygons(np.stack([wx, wy], axis=-1))
     ok = np.ones(len(poses), dtype=bool)
-    if scene.room is not None:
-        room = scene.room.bounds_polygon()
-        if room is not None:
-            ok &= shapely.covered_by(rects, room)
-        for o in scene.room.obstacle_polygons():
-            ok &= ~shapely.intersects(rects, o)
+    room = scene.room.bounds_polygon() if scene.room is not None else None
+    if room is not None:
+        ok &= shapely.covered_by(rects, room)
+    others = scene.tables if len(scene.tables) > 1 else []  # one table: already done
+    for o in [*(t.polygon() for t in others), *(ob.shape() for ob in scene.obstacles)]:
+        ok &= ~shapely.intersects(rects, o)
     out: npt.NDArray[np.bool_] = ok
     return out
 
@@ -65,6 +78,7 @@ class _Reach:
     owners: list[tuple[int, str]]  # (scene object row, grasp name) per grasp pose
     T_world_tcps: list[FloatArray]
     cands: list[GraspCandidates]
+    table_of: IntArray  # (M,) index into scene.tables of each scene object's table
 
 
 @dataclass(frozen=True)
@@ -108,28 +122,34 @@ def reachability_stage(
     cache: NpzCache,
     sweep: bool = False,
 ) -> _Reach:
-    """Candidate base poses of every (object, grasp), evaluated together (one batch IK per
-    stage, cached per grasp); ``sweep``: the branch kept per base pose is the fastest whose
-    whole pick clears the table, the base and the arm itself."""
+    """Candidate base poses of every (object, grasp), evaluated together per table (one batch
+    IK per stage, cached per grasp), each against its object's own table block; ``sweep``:
+    the branch kept per base pose is the fastest whose whole pick clears that table, the base
+    and the arm itself."""
     owners: list[tuple[int, str]] = []
     T_world_tcps: list[FloatArray] = []
     payloads = []
+    on: list[int] = []
+    table_of = np.array([scene.table_index(o) for o in scene.objects], dtype=np.int64)
     for n, obj in enumerate(scene.objects):
         cls = library[obj.class_name]
         for g in cls.grasps:
             owners.append((n, g.name))
             T_world_tcps.append(obj.T_world_object @ g.T_object_tcp)
             payloads.append(grasp_payload(cls, g.T_object_tcp, robot, library.gripper_stroke))
-    cands = grasp_candidates(
-        robot, scene.table, grid, T_world_tcps, cache, sweep=sweep, payloads=payloads
+            on.append(int(table_of[n]))
+    cands = grasp_candidates_on_tables(
+        robot, scene.tables, on, grid, T_world_tcps, cache, sweep=sweep, payloads=payloads
     )
-    return _Reach(owners, T_world_tcps, cands)
+    return _Reach(owners, T_world_tcps, cands, table_of)
 
 
 def filter_stage(
     scene: Scene, robot: RobotModel, grid: GridSpec, reach: _Reach, warnings: list[str]
 ) -> _Poses:
-    """The scene's filters on the distinct base poses: room, obstacles, navigability."""
+    """The scene's filters on the distinct base poses: room, every table and obstacle,
+    navigability from the start. Objects left with base poses that are all cut off from the
+    start are named in ``warnings``."""
     cands = reach.cands
     all_idx = np.vstack([c.index for c in cands]) if cands else np.zeros((0, 3), dtype=np.int64)
     uniq, inverse = np.unique(all_idx, axis=0, return_inverse=True)
@@ -148,7 +168,17 @@ def filter_stage(
                 f"{int(cut_off.sum())} candidate base poses cannot be driven to from the start "
                 "pose (obstacles cut them off) and were dropped"
             )
+        driveable = ok.copy()
+        driveable[np.flatnonzero(ok)[~nav_ok]] = False
         ok[np.flatnonzero(ok)[~nav_ok | cut_off]] = False
+        sizes = [len(c.time) for c in cands]
+        obj = np.repeat(np.array([o for o, _ in reach.owners], dtype=np.int64), sizes)
+        lost = sorted(set(obj[driveable[inverse]].tolist()) - set(obj[ok[inverse]].tolist()))
+        if lost:
+            warnings.append(
+                "cut off from the start pose (every base pose that reaches them is on another "
+                "piece of free floor): " + ", ".join(scene.objects[n].id for n in lost)
+            )
     return _Poses(uniq, poses, inverse, ok, world)
 
 
@@ -182,9 +212,11 @@ def collision_stage(
     resolution: float,
 ) -> tuple[_Rows, dict[str, Any]]:
     """Candidate picks' whole motions against the other objects grown by ``margin`` and their
-    position uncertainty (its blockers); see :mod:`tableclear.costs.collisions`. The table,
-    the base and the arm itself were swept by the reachability stage (``sweep``, with the
-    same closed fingers and carried object), which kept only picks that clear them.
+    position uncertainty (its blockers), and against the other tables and the obstacles below
+    their heights (which exclude the pick); see :mod:`tableclear.costs.collisions`. The
+    object's own table, the base and the arm itself were swept by the reachability stage
+    (``sweep``, with the same closed fingers and carried object), which kept only picks that
+    clear them.
 
     Rows come sorted by (object, base pose, pick time). Per (object, base pose) they are
     checked fastest first, in rounds of one batch each, until one is free of blockers: every
@@ -203,23 +235,32 @@ def collision_stage(
     hits = np.zeros((n, len(obstacles)), dtype=bool)
     cursor, stop = starts.astype(np.int64), ends
     configs = 0
+    # Per table, the fixed boxes its picks are checked against: the other tables and every
+    # obstacle (none in a one-table scene without obstacles: its table was swept).
+    fixed = [scene_boxes(scene, skip_table=t) for t in range(len(scene.tables))]
+    table_of = reach.table_of
     while len(cursor):
-        motions = PickMotions.of_rows(
-            robot,
-            scene,
-            library,
-            reach.cands,
-            reach.owners,
-            poses.pose[rows.uid[cursor]],
-            rows.obj[cursor],
-            rows.src[cursor],
-            rows.row[cursor],
-        )
-        res = check_motions(checker, scene, library, motions, obstacles)
-        seen[cursor] = True
-        excluded[cursor], hits[cursor] = res.excluded, res.hits
-        configs += res.configs_checked
-        done = (res.excluded == 0) & ~res.hits.any(axis=1)
+        done = np.zeros(len(cursor), dtype=bool)
+        on = table_of[rows.obj[cursor]]
+        for t in np.unique(on):
+            part = np.flatnonzero(on == t)
+            cur = cursor[part]
+            motions = PickMotions.of_rows(
+                robot,
+                scene,
+                library,
+                reach.cands,
+                reach.owners,
+                poses.pose[rows.uid[cur]],
+                rows.obj[cur],
+                rows.src[cur],
+                rows.row[cur],
+            )
+            res = check_motions(checker, scene, library, motions, obstacles, fixed=fixed[t])
+            seen[cur] = True
+            excluded[cur], hits[cur] = res.excluded, res.hits
+            configs += res.configs_checked
+            done[part] = (res.excluded == 0) & ~res.hits.any(axis=1)
         nxt = cursor + 1
         go = ~done & (nxt < stop)
         cursor, stop = nxt[go], stop[go]
@@ -280,24 +321,90 @@ def unreachable_reason(
     )
 
 
+@dataclass(frozen=True)
+class DropoffCosts:
+    """A drop-off of the scene with its navigation rows (K base poses).
+
+    Attributes
+    ----------
+    id, pose, unload_time
+        As in the scene: where the base stands to unload (x, y, yaw) and the time, s.
+    start_nav
+        Seconds from the robot's start pose to the drop-off.
+    to_nav, from_nav
+        (K,) seconds from base k to the drop-off, and from the drop-off to base k.
+    """
+
+    id: str
+    pose: tuple[float, float, float]
+    unload_time: float
+    start_nav: float
+    to_nav: FloatArray
+    from_nav: FloatArray
+
+
 def navigation_stage(
     scene: Scene, world: NavWorld, bases: FloatArray, close: bool | None, warnings: list[str]
-) -> tuple[FloatArray, FloatArray, bool]:
-    """Travel times between the base poses and from the start, min-plus closed when
-    ``close`` (default: K <= :data:`NAV_CLOSURE_MAX`)."""
-    if not len(bases):
-        return np.zeros((0, 0)), np.zeros(0), False
-    nc = navigation_costs(world, bases, np.asarray(scene.robot.start, dtype=np.float64))
+) -> tuple[FloatArray, FloatArray, bool, list[DropoffCosts]]:
+    """Travel times between the base poses, from the start, and to and from every drop-off
+    (reached like a base pose, docking drives included), min-plus closed over all of them
+    when ``close`` (default: K <= :data:`NAV_CLOSURE_MAX`).
+
+    Raises
+    ------
+    UserInputError
+        When a drop-off cannot be driven to (an unchecked scene).
+    """
+    k, drops = len(bases), scene.dropoffs
+    if not k:
+        return np.zeros((0, 0)), np.zeros(0), False, _dropoff_rows(drops, np.zeros((len(drops), 0)))
+    extra = np.array([d.pose for d in drops], dtype=np.float64).reshape(-1, 3)
+    start = np.asarray(scene.robot.start, dtype=np.float64)
+    if len(drops):
+        dock, _, ok = world.docking(extra)
+        ok &= world.connected(dock, world.start_point(start))
+        if not ok.all():
+            raise UserInputError(
+                *(
+                    f"dropoffs[{i}]: drop-off '{drops[i].id}' at {list(drops[i].pose)} cannot be "
+                    "driven to from the start pose; check the scene (tableclear scene check)"
+                    for i in np.flatnonzero(~ok)
+                )
+            )
+    nc = navigation_costs(world, bases, start, extra)
     nav, start_nav = nc.matrix, nc.start
+    st, to, frm = nc.extra_start, nc.extra_to, nc.extra_from
     warnings += nc.warnings
-    closed = close if close is not None else len(bases) <= NAV_CLOSURE_MAX
+    closed = close if close is not None else k <= NAV_CLOSURE_MAX
     if closed:
         # Stopping over at another base pose can beat the direct corner path (one stop
         # fewer); closing makes nav the least time over such chains, a true quasi-metric.
-        full = np.zeros((len(bases) + 1, len(bases) + 1))
-        full[:-1, :-1] = nav
-        full[-1, :-1] = start_nav
+        # The drop-offs join the closure: a stop-over there is a drive like any other.
+        d = len(drops)
+        full = np.zeros((k + d + 1, k + d + 1))
+        full[:k, :k] = nav
+        full[:k, k : k + d] = to.T
+        full[k : k + d, :k] = frm
+        full[k : k + d, k : k + d] = nc.extra_between
+        full[-1, :k], full[-1, k : k + d] = start_nav, st
         full[:-1, -1] = np.inf  # never return to the start pose
         full = _core.min_plus_closure(full)
-        nav, start_nav = full[:-1, :-1].copy(), full[-1, :-1].copy()
-    return nav, start_nav, bool(closed)
+        nav, start_nav = full[:k, :k].copy(), full[-1, :k].copy()
+        to, frm, st = full[:k, k : k + d].T.copy(), full[k : k + d, :k].copy(), full[-1, k : k + d]
+    return nav, start_nav, bool(closed), _dropoff_rows(drops, to, frm, st)
+
+
+def _dropoff_rows(
+    drops: list[Dropoff],
+    to: FloatArray,
+    frm: FloatArray | None = None,
+    start: FloatArray | None = None,
+) -> list[DropoffCosts]:
+    frm = to if frm is None else frm
+    st = np.full(len(drops), np.inf) if start is None else start
+    return [
+        DropoffCosts(
+            d.id, d.pose, float(d.unload_time_s), float(st[i]), to[i].copy(), frm[i].copy()
+        )
+        for i, d in enumerate(drops)
+    ]

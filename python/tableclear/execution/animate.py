@@ -80,8 +80,8 @@ def render_gif(
     if scene.room is not None and scene.room.bounds is not None:
         bx, by = zip(*[*scene.room.bounds, scene.room.bounds[0]], strict=True)
         ax.plot(bx, by, color="#555555", lw=1.0, zorder=0)
-    for obs in scene.room.obstacle_polygons() if scene.room is not None else []:
-        ax.fill(*obs.exterior.xy, color="#999999", ec="#555555", zorder=1)
+    for obs in scene.obstacles:
+        ax.fill(*obs.shape().exterior.xy, color="#999999", ec="#555555", zorder=1)
     for d in result.drives:
         xs, ys = zip(*d.path, strict=True)
         ax.plot(xs, ys, "-", color="#d62728", lw=0.8, alpha=0.35, zorder=2)

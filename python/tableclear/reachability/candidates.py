@@ -544,3 +544,39 @@ def grasp_candidates(
             if cache is not None:
                 cache.store("grasp", keys[i], c.to_arrays())
     return [c for c in out if c is not None]
+
+
+def grasp_candidates_on_tables(
+    robot: RobotModel,
+    tables: list[Table],
+    table_of: list[int],
+    grid: GridSpec,
+    T_world_tcps: list[FloatArray],
+    cache: NpzCache | None = None,
+    sweep: bool = False,
+    payloads: list[Payload] | None = None,
+) -> list[GraspCandidates]:
+    """:func:`grasp_candidates` of grasp poses on several tables: grasp ``i`` is on
+    ``tables[table_of[i]]``, whose block its candidates are checked against (footprint,
+    arm and, with ``sweep``, the whole pick). Candidates come back in the grasps' order.
+
+    The other tables and the obstacles are not part of these (cached) candidates: the
+    footprint filter and the collision stage of the costs check them.
+    """
+    if len(table_of) != len(T_world_tcps):
+        raise ValueError("table_of needs one table index per grasp pose")
+    out: list[GraspCandidates | None] = [None] * len(T_world_tcps)
+    for t in sorted(set(table_of)):
+        mine = [i for i, k in enumerate(table_of) if k == t]
+        got = grasp_candidates(
+            robot,
+            tables[t],
+            grid,
+            [T_world_tcps[i] for i in mine],
+            cache,
+            sweep,
+            None if payloads is None else [payloads[i] for i in mine],
+        )
+        for i, c in zip(mine, got, strict=True):
+            out[i] = c
+    return [c for c in out if c is not None]

@@ -13,7 +13,7 @@ Usage::
 
     checker = PickChecker(robot)                       # once per robot
     objects = ObjectObstacles.from_scene(scene)        # bottom-face frames -> centre frames
-    result = checker.check_actions(candidate_actions(scene), objects, [table_box(scene.table)])
+    result = checker.check_actions(candidate_actions(scene), objects, scene_boxes(scene))
     result.excluded, result.hits                       # (A,) codes, (A, M) blockers
 
 Approximations, all conservative except the last (worst cases):
@@ -56,7 +56,9 @@ from tableclear.reachability.obstacles import (
     ObjectObstacles,
     grasp_payload,
     grasp_width,
+    obstacle_box,
     payload_box,
+    scene_boxes,
     shape_centre,
     table_box,
 )
@@ -76,7 +78,9 @@ __all__ = [
     "candidate_actions",
     "grasp_payload",
     "grasp_width",
+    "obstacle_box",
     "payload_box",
+    "scene_boxes",
     "self_collision_pairs",
     "shape_centre",
     "table_box",
@@ -174,19 +178,21 @@ def candidate_actions(
 ) -> PickActions:
     """Every candidate pick of every object's grasps (the reachability candidates, before the
     scene filters), with object indices in scene order."""
-    from tableclear.reachability.candidates import GridSpec, grasp_candidates
+    from tableclear.reachability.candidates import GridSpec, grasp_candidates_on_tables
     from tableclear.robot import default_robot
 
     rob = robot or default_robot()
     lib = library or default_library()
     grid = GridSpec(lam, np.radians(phi_deg))
-    owners, Ts, grasps = [], [], []
+    owners, Ts, grasps, on = [], [], [], []
     for n, obj in enumerate(scene.objects):
+        t = scene.table_index(obj)
         for g in lib[obj.class_name].grasps:
             owners.append(n)
             Ts.append(obj.T_world_object @ g.T_object_tcp)
             grasps.append((lib[obj.class_name], g.T_object_tcp))
-    cands = grasp_candidates(rob, scene.table, grid, Ts, cache=cache)
+            on.append(t)
+    cands = grasp_candidates_on_tables(rob, scene.tables, on, grid, Ts, cache=cache)
     cols: dict[str, list[npt.NDArray[np.generic]]] = {
         k: [] for k in ("T", "pre", "grasp", "lift", "tray", "skip", "pT", "ph", "w")
     }

@@ -15,12 +15,14 @@ import numpy.typing as npt
 from tableclear.geometry import FloatArray, invert
 from tableclear.robot.model import RobotModel
 from tableclear.scene.library import ObjectClass, ObjectLibrary, default_library
-from tableclear.scene.schema import Scene, Table
+from tableclear.scene.schema import Obstacle, Scene, Table
 
 BOX, CYLINDER = 0, 1
 """Object kinds of the Rust core."""
 DEFAULT_MARGIN = 0.01
 """Default margin around every object, m (add the perception uncertainty to it)."""
+CEILING = 3.0
+"""Height (m) a floor-to-ceiling obstacle's box reaches: above anything the arm reaches."""
 
 
 def _tz(z: float) -> FloatArray:
@@ -108,6 +110,36 @@ def table_box(table: Table) -> tuple[FloatArray, FloatArray]:
     floor to its top (the block of :class:`tableclear.reachability.candidates.CandidateEvaluator`)."""
     lx, ly, h = table.size
     return table.T_world_table @ _tz((h - 1.0) / 2), np.array([lx / 2, ly / 2, (h + 1.0) / 2])
+
+
+def obstacle_box(obstacle: Obstacle) -> tuple[FloatArray, FloatArray]:
+    """(``T_world_centre``, half extents) of an obstacle as a box the arm must not enter: the
+    minimum rotated rectangle of its polygon (which contains the polygon), from 1 m below the
+    floor to its height (:data:`CEILING` when it has none). Conservative for a non-rectangular
+    polygon."""
+    rect = obstacle.shape().minimum_rotated_rectangle
+    ring = np.asarray(rect.exterior.coords)[:4] if rect.geom_type == "Polygon" else None
+    if ring is None:  # a degenerate polygon (collinear points): its bounding box, padded
+        lo, hi = np.min(obstacle.polygon, axis=0), np.max(obstacle.polygon, axis=0)
+        ring = np.array([lo, [hi[0], lo[1]], hi, [lo[0], hi[1]]])
+    e1, e2 = ring[1] - ring[0], ring[2] - ring[1]
+    centre = ring.mean(axis=0)
+    yaw = float(np.arctan2(e1[1], e1[0]))
+    top = CEILING if obstacle.height is None else float(obstacle.height)
+    T = np.eye(4)
+    c, s = np.cos(yaw), np.sin(yaw)
+    T[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+    T[:3, 3] = [centre[0], centre[1], (top - 1.0) / 2]
+    half = np.array([np.linalg.norm(e1) / 2, np.linalg.norm(e2) / 2, (top + 1.0) / 2])
+    return T, half
+
+
+def scene_boxes(scene: Scene, skip_table: int | None = None) -> list[tuple[FloatArray, FloatArray]]:
+    """Every table block (:func:`table_box`) and obstacle box (:func:`obstacle_box`) of a
+    scene, as fixed obstacles of the arm, tables first; ``skip_table``: leave out that table
+    (one already checked)."""
+    out = [table_box(t) for i, t in enumerate(scene.tables) if i != skip_table]
+    return out + [obstacle_box(o) for o in scene.obstacles]
 
 
 def payload_box(
