@@ -279,3 +279,24 @@ def test_start_colliding_with_an_obstacle_of_any_height(tmp_path: Path) -> None:
         "robot.start: the base at [1.5, 1.0, 1.5707963267948966] collides with obstacle 'chair-1'"
         in (only_error(tmp_path, data))
     )
+
+
+def test_tray_slots_of_the_library_and_the_robot_file(tmp_path: Path) -> None:
+    from tableclear.robot import default_robot, load_robot
+    from tableclear.scene import default_library
+
+    lib = default_library()
+    assert lib["024_bowl"].tray_slots == 2
+    assert {n: lib[n].tray_slots for n in lib.names if n != "024_bowl"} == dict.fromkeys(
+        [n for n in lib.names if n != "024_bowl"], 1
+    )
+    robot = default_robot().model_dump(mode="json")
+    assert robot["tray"]["slots"] == 4
+    del robot["tray"]["slots"]  # an older robot file: the default
+    p = tmp_path / "robot.yaml"
+    p.write_text(yaml.safe_dump(robot))
+    assert load_robot(p).tray.slots == 4
+    robot["tray"]["slots"] = -1
+    p.write_text(yaml.safe_dump(robot))
+    with pytest.raises(UserInputError, match=r"tray\.slots: a tray holds at least 1 slot"):
+        load_robot(p)

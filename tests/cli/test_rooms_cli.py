@@ -1,4 +1,5 @@
-"""``tableclear scene migrate`` and ``scene check`` on both scene versions."""
+"""The CLI on rooms: ``scene migrate``, ``scene check`` of both versions, ``costs`` of a
+room, ``robot show``'s tray."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import yaml
 
 from rooms import room_scene
 from tableclear import load_scene
+from tableclear.robot import default_robot
 from tableclear.scene.schema import SCENE_FORMAT_V2
 
 
@@ -63,3 +65,39 @@ def test_check_of_a_bad_room_exits_2_naming_each_problem(tmp_path: Path) -> None
     assert out.returncode == 2
     assert "tables: id 't1' is used 2 times" in " ".join(out.stderr.split())
     assert "tables[2]: table 't1' overlaps tables[0] ('t1')" in " ".join(out.stderr.split())
+
+
+def test_costs_of_a_room_prints_every_table_and_plots_it(tmp_path: Path) -> None:
+    f, png = tmp_path / "r.yaml", tmp_path / "r.png"
+    f.write_text(yaml.safe_dump(room_scene(), sort_keys=False))
+    out = run("costs", str(f), "--plot", str(png))
+    assert out.returncode == 0, out.stderr
+    text = " ".join(out.stdout.split())
+    assert "mug-1 │ 025_mug │ t1" in text and "mug-2 │ 025_mug │ t2" in text
+    assert "tray: 3 slots" in text and "drop-off hatch:" in text
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_costs_of_a_bad_room_exits_2(tmp_path: Path) -> None:
+    data = room_scene()
+    data["objects"][0]["table"] = "t2"
+    f = tmp_path / "r.yaml"
+    f.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = run("costs", str(f))
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert f"{f}: objects[0].table: object 'mug-1'" in " ".join(out.stderr.split())
+
+
+def test_robot_show_prints_the_tray(tmp_path: Path) -> None:
+    out = run("robot", "show")
+    assert out.returncode == 0 and "4 slots" in out.stdout
+    bad = tmp_path / "robot.yaml"
+    data = default_robot().model_dump(mode="json")
+    data["tray"]["slots"] = 0
+    bad.write_text(yaml.safe_dump(data))
+    out = run("robot", "show", str(bad))
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert f"{bad}: tray.slots" in " ".join(out.stderr.split())
+    data["tray"]["slots"] = "unlimited"
+    bad.write_text(yaml.safe_dump(data))
+    assert "unlimited slots" in run("robot", "show", str(bad)).stdout
