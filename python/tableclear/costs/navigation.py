@@ -22,7 +22,7 @@ asymmetric (turning around takes time).
 from __future__ import annotations
 
 import heapq
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
@@ -61,9 +61,9 @@ class NavWorld:
     Attributes
     ----------
     pieces
-        Convex grown obstacles (table first), counter-clockwise.
+        Convex grown obstacles (tables first, in the scene's order), counter-clockwise.
     obstacles
-        The real obstacles the footprint must not touch (table, room obstacles).
+        The real obstacles the footprint must not touch (tables, obstacles of any height).
     room, free_room
         The room bounds and the bounds shrunk by the circumradius (None when unbounded).
     nodes
@@ -82,9 +82,11 @@ class NavWorld:
     def of(cls, scene: Scene, robot: RobotModel) -> NavWorld:
         """The free plane of ``scene`` for ``robot``'s base."""
         r = robot.base.circumradius
-        table = scene.table.polygon()
-        room_obs = scene.room.obstacle_polygons() if scene.room is not None else []
-        obstacles = (table, *room_obs)
+        # Every table and every obstacle, whatever its height: all of them block the base.
+        obstacles = (
+            *(t.polygon() for t in scene.tables),
+            *(o.shape() for o in scene.obstacles),
+        )
         pieces = []
         for p in obstacles:
             hull = MultiPoint(list(p.exterior.coords)).convex_hull
@@ -135,6 +137,12 @@ class NavWorld:
         target = nearest_points(room.difference(blocked), pt)[0]
         q = np.array([target.x, target.y])
         return q, float(np.hypot(*(q - np.asarray(p[:2], dtype=np.float64))))
+
+    def start_point(self, start: FloatArray) -> FloatArray:
+        """Where the base leaves the start pose (3,) from: its docking point, or the nearest
+        point where it can turn when it is boxed in (see :func:`navigation_costs`)."""
+        pts, _, ok = self.docking(np.asarray(start, dtype=np.float64).reshape(1, 3))
+        return pts[0] if ok[0] else self.nearest_free(np.asarray(start, dtype=np.float64))[0]
 
     def connected(self, pts: FloatArray, start: FloatArray) -> BoolArray:
         """Whether free points (N, 2) lie on the same piece of free floor as ``start`` (2,).
@@ -298,6 +306,9 @@ class NavCosts:
         (K, 2) docking points and (K,) straight docking drives, m.
     warnings
         Approximations made (a boxed-in start pose).
+    extra_start, extra_to, extra_from
+        For D extra poses (the drop-offs), (D,) seconds from the start, (D, K) from base k
+        to pose d (``extra_to[d, k]``) and (D, K) from pose d to base k.
     """
 
     matrix: FloatArray
@@ -305,21 +316,33 @@ class NavCosts:
     dock_point: FloatArray
     dock_length: FloatArray
     warnings: list[str]
+    extra_start: FloatArray = field(default_factory=lambda: np.zeros(0))
+    extra_to: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
+    extra_from: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
+    extra_between: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
 
 
-def navigation_costs(world: NavWorld, bases: FloatArray, start: FloatArray) -> NavCosts:
-    """Travel times between navigable base poses (K, 3) and from ``start`` (3,).
+def navigation_costs(
+    world: NavWorld, bases: FloatArray, start: FloatArray, extra: FloatArray | None = None
+) -> NavCosts:
+    """Travel times between navigable base poses (K, 3) and from ``start`` (3,); and
+    between the bases, the start and ``extra`` poses (D, 3, the drop-offs), reached the same
+    way (docking drives included).
 
     Raises
     ------
     ValueError
-        When a base or the start pose is not navigable (filter bases with
+        When a base, an extra or the start pose is not navigable (filter bases with
         :meth:`NavWorld.docking` first).
     """
-    poses = np.vstack([np.asarray(bases, dtype=np.float64).reshape(-1, 3), start])
+    bases = np.asarray(bases, dtype=np.float64).reshape(-1, 3)
+    more = np.zeros((0, 3)) if extra is None else np.asarray(extra, dtype=np.float64).reshape(-1, 3)
+    poses = np.vstack([bases, more, start])
     pts, s, ok = world.docking(poses)
-    if not ok[:-1].all():
+    if not ok[: len(bases)].all():
         raise ValueError("navigation_costs: some base poses are not navigable")
+    if not ok[len(bases) : -1].all():
+        raise ValueError("navigation_costs: some extra poses (drop-offs) are not navigable")
     warnings = []
     if not ok[-1]:
         # A start pose too close to a wall or the table to turn, with no straight way out.
@@ -335,11 +358,21 @@ def navigation_costs(world: NavWorld, bases: FloatArray, start: FloatArray) -> N
     b = world.robot.base
     dock = trapezoid(s, b.max_linear_speed, b.max_linear_acceleration)
     dock = np.where(s > 0, dock, 0.0)
-    k = len(poses) - 1
-    # The K x K block, then the start's row separately (no copy of a large matrix).
-    m = world.travel_rows(pts[:k], poses[:k, 2], dock[:k], np.arange(k, dtype=np.int64))
-    row = world.travel_rows(pts, poses[:, 2], dock, np.array([k], dtype=np.int64))
-    return NavCosts(m, row[0, :k].copy(), pts[:k], s[:k], warnings)
+    k, n = len(bases), len(poses) - 1
+    # The (K + D) x (K + D) block, then the start's row separately (no copy of a large matrix).
+    m = world.travel_rows(pts[:n], poses[:n, 2], dock[:n], np.arange(n, dtype=np.int64))
+    row = world.travel_rows(pts, poses[:, 2], dock, np.array([n], dtype=np.int64))
+    to, frm, st = m[:k, k:n].T.copy(), m[k:n, :k].copy(), row[0, k:n].copy()
+    # An extra pose that is a base pose (or the start) is already there: no docking out and
+    # back in (the kernel's zero diagonal, which only knows equal indices).
+    for d in range(n - k):
+        same = np.all(np.abs(bases - more[d]) < 1e-9, axis=1)
+        to[d, same], frm[d, same] = 0.0, 0.0
+        if np.all(np.abs(more[d] - np.asarray(start, dtype=np.float64)) < 1e-9):
+            st[d] = 0.0
+    out_m = m[:k, :k] if n == k else m[:k, :k].copy()
+    between = m[k:n, k:n].copy()
+    return NavCosts(out_m, row[0, :k].copy(), pts[:k], s[:k], warnings, st, to, frm, between)
 
 
 def reference_path(
