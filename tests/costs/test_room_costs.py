@@ -394,7 +394,8 @@ def test_problem_export_has_the_tray_fields_of_a_room() -> None:
     assert all(np.isfinite(d["to_nav"])) and d["start_nav"] > 0
     # The in-process problem carries the same fields.
     prob = to_problem(c)
-    assert prob.extra["capacity"] == 3 and prob.extra["dropoffs"] == p["dropoffs"]
+    assert prob.capacity == 3
+    assert [d.to_json() for d in prob.dropoffs] == p["dropoffs"]
     assert prob.to_json()["actions"] == [
         {k: v for k, v in a.items() if k in ("object", "base", "cost", "grasp", "blockers", "load")}
         for a in p["actions"]

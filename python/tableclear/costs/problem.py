@@ -35,7 +35,7 @@ from tableclear.costs.stages import (
 )
 from tableclear.errors import UserInputError
 from tableclear.geometry import FloatArray, IntArray, pose_to_list
-from tableclear.planning.problem import PROBLEM_FORMAT, Action, Problem
+from tableclear.planning.problem import PROBLEM_FORMAT, Action, Dropoff, Problem
 from tableclear.reachability.cache import NpzCache
 from tableclear.reachability.candidates import GridSpec
 from tableclear.robot.model import RobotModel, default_robot
@@ -436,10 +436,21 @@ def to_problem(costs: CostModel) -> Problem:
             int(costs.action_object[a]),
             int(costs.action_base[a]),
             float(costs.action_time[a]),
-            {"grasp": costs.action_grasp[a], **_load_field(costs, a)},
+            {"grasp": costs.action_grasp[a]},
             blockers=costs.action_blockers[a],
+            load=int(_load_field(costs, a).get("load", 1)),
         )
         for a in range(len(costs.action_time))
+    ]
+    dropoffs = [
+        Dropoff(
+            float(d.start_nav),
+            np.asarray(d.to_nav, dtype=np.float64),
+            np.asarray(d.from_nav, dtype=np.float64),
+            float(d.unload_time),
+            {"id": d.id, "pose": [float(x) for x in d.pose]},
+        )
+        for d in costs.dropoffs
     ]
     return Problem(
         len(costs.object_rows),
@@ -447,6 +458,8 @@ def to_problem(costs: CostModel) -> Problem:
         costs.start_nav,
         costs.nav,
         actions,
-        extra={**_tray_fields(costs), **_geometry_fields(costs)},
+        extra=_geometry_fields(costs),
         source=f"costs of the scene (λ = {costs.grid.lam:g} m)",
+        capacity=costs.capacity,
+        dropoffs=dropoffs,
     )
