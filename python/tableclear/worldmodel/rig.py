@@ -8,6 +8,7 @@ formula, see :meth:`Camera.position_covariance`). See ``docs/worldmodel.md``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache
 from importlib import resources
@@ -259,3 +260,41 @@ def default_rig() -> CameraRig:
         return parse_rig(yaml.safe_load(text), "tableclear/data/cameras.yaml")
     except UserInputError as exc:  # pragma: no cover - the shipped file is tested
         raise RuntimeError(str(exc)) from exc
+
+
+ROOM_CAMERA_HEIGHT = 2.2
+"""Mounting height (m) of the cameras :func:`rig_for_tables` places, as the shipped rig's."""
+ROOM_CAMERA_OFFSET = (1.2, 0.9)
+"""Where :func:`rig_for_tables` mounts a table's two cameras: this far (m) beyond the table's
+ends along its length and beside it across its width, on opposite corners."""
+
+
+def rig_for_tables(tables: Sequence[Table]) -> CameraRig:
+    """A rig covering every table: two cameras per table, like the shipped rig's pair.
+
+    Each camera is the shipped rig's first camera (intrinsics and depth noise), mounted at
+    :data:`ROOM_CAMERA_HEIGHT` off two opposite corners of the table (:data:`ROOM_CAMERA_OFFSET`
+    in the table's frame) and looking at the centre of its top. Camera ``t{i}-cam{j}`` is
+    camera ``j`` of table ``i`` (in the order given).
+    """
+    template = default_rig().cameras[0]
+    cams: list[Camera] = []
+    for i, table in enumerate(tables):
+        length, width, height = table.size
+        ox, oy = length / 2 + ROOM_CAMERA_OFFSET[0], width / 2 + ROOM_CAMERA_OFFSET[1]
+        T = table.T_world_table
+        centre = T @ np.array([0.0, 0.0, height, 1.0])
+        for j, (sx, sy) in enumerate(((-1.0, 1.0), (1.0, -1.0))):
+            p = T @ np.array([sx * ox, sy * oy, 0.0, 1.0])
+            pose = CameraPose.model_validate(
+                {
+                    "position": (float(p[0]), float(p[1]), ROOM_CAMERA_HEIGHT),
+                    "look_at": tuple(float(v) for v in centre[:3]),
+                }
+            )
+            cams.append(
+                Camera(f"t{i}-cam{j}", template.intrinsics, pose.matrix(), template.depth_noise)
+            )
+    if not cams:
+        raise UserInputError("a camera rig needs at least one table to look at")
+    return CameraRig(tuple(cams), None)
