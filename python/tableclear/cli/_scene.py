@@ -12,7 +12,10 @@ from tableclear.cli._app import app, console
 from tableclear.errors import UserInputError
 from tableclear.scene import load_scene, random_scene
 from tableclear.scene.generate import CLUTTER_MODES, Clutter
+from tableclear.scene.layouts import canteen_scene
 from tableclear.scene.schema import SCENE_FORMAT_V1, SCENE_FORMAT_V2
+
+LAYOUTS = ("table", "canteen")
 
 scene_app = typer.Typer(
     help="Generate, check and migrate scene files (tableclear-scene/1 and /2).",
@@ -50,15 +53,39 @@ def random_cmd(
             "down to 2 cm; meant for 10 to 15 objects)."
         ),
     ] = "sparse",
+    layout: Annotated[
+        str,
+        typer.Option(
+            help="'table' (one table, the paper's setup, tableclear-scene/1) or 'canteen' "
+            "(tables in rows with chairs and a drop-off counter, tableclear-scene/2)."
+        ),
+    ] = "table",
+    tables: Annotated[
+        int | None, typer.Option(help="Tables of a canteen (default 3); 1 for 'table'.")
+    ] = None,
 ) -> None:
-    """Write a random scene in the paper's setup: objects on the table and a free start pose."""
+    """Write a random scene: the paper's single table with objects and a free start pose, or
+    a canteen of several tables (--layout canteen)."""
+    if layout not in LAYOUTS:
+        raise UserInputError(f"--layout: {layout!r} is unknown; choose one of {', '.join(LAYOUTS)}")
     if clutter not in CLUTTER_MODES:
         raise UserInputError(
             f"--clutter: {clutter!r} is unknown; choose one of {', '.join(CLUTTER_MODES)}"
         )
-    scene = random_scene(seed, objects, _parse_table(table), clutter=cast(Clutter, clutter))
+    if layout == "canteen":
+        if clutter != "sparse":
+            raise UserInputError("--clutter: only the 'table' layout has dense clutter")
+        scene = canteen_scene(seed, 3 if tables is None else tables, objects)
+        what = f"{len(scene.tables)} tables, "
+    else:
+        if tables not in (None, 1):
+            raise UserInputError(
+                f"--tables: the 'table' layout has one table, got {tables}; use --layout canteen"
+            )
+        scene = random_scene(seed, objects, _parse_table(table), clutter=cast(Clutter, clutter))
+        what = ""
     scene.save(output)
-    console.print(f"wrote {output}: {len(scene.objects)} objects, seed {seed}")
+    console.print(f"wrote {output}: {what}{len(scene.objects)} objects, seed {seed}")
 
 
 @scene_app.command("check")
