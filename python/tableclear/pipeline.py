@@ -57,6 +57,32 @@ class PlannedStep:
     after: tuple[str, ...] = ()
 
 
+@dataclass(frozen=True)
+class PlannedVisit:
+    """One drop-off visit of a scene plan: the tray is emptied there.
+
+    Attributes
+    ----------
+    after
+        Number of grasps made before the visit (the last visit comes after them all).
+    dropoff_id
+        The scene's drop-off.
+    pose
+        Base pose (x, y, yaw) at the drop-off, world frame.
+    nav, unload
+        Planned time to drive there from the previous base, and to unload, s.
+    load
+        Tray slots emptied there.
+    """
+
+    after: int
+    dropoff_id: str
+    pose: tuple[float, float, float]
+    nav: float
+    unload: float
+    load: int
+
+
 @dataclass
 class ScenePlan:
     """A plan with the scene, costs and problem it was made from."""
@@ -93,6 +119,32 @@ class ScenePlan:
             )
         return out
 
+    @cached_property
+    def visits(self) -> list[PlannedVisit]:
+        """The plan's drop-off visits, in order (empty without drop-offs)."""
+        out = []
+        loads = [a.load for a in (self.problem.actions[s.action] for s in self.plan.sequence)]
+        done = 0
+        for v in self.plan.dropoffs:
+            d = self.costs.dropoffs[v.dropoff]
+            x, y, yaw = (float(c) for c in d.pose)
+            load = sum(loads[done : v.after])
+            out.append(PlannedVisit(v.after, d.id, (x, y, yaw), v.nav, v.unload, load))
+            done = v.after
+        return out
+
+    def stops(self) -> list[PlannedStep | PlannedVisit]:
+        """Grasps and drop-off visits interleaved, in the order they happen."""
+        out: list[PlannedStep | PlannedVisit] = []
+        visits = iter(self.visits)
+        nxt = next(visits, None)
+        for i, st in enumerate(self.steps):
+            out.append(st)
+            while nxt is not None and nxt.after == i + 1:
+                out.append(nxt)
+                nxt = next(visits, None)
+        return out
+
     @property
     def unreachable(self) -> list[str]:
         """Ids of the objects no base pose reaches (left out of the plan)."""
@@ -121,13 +173,26 @@ class ScenePlan:
             }
             for s in self.steps
         ]
+        if self.visits:
+            data["visits"] = [
+                {
+                    "after": v.after,
+                    "dropoff_id": v.dropoff_id,
+                    "pose": list(v.pose),
+                    "nav": v.nav,
+                    "unload": v.unload,
+                    "load": v.load,
+                }
+                for v in self.visits
+            ]
         data["unreachable"] = self.unreachable
         if self.left:
             data["left_ids"] = [{"object_id": i, "reason": r} for i, r in self.left]
         return data
 
     def paths(self) -> list[list[tuple[float, float]]]:
-        """Polylines of the base's centre for each drive of the plan (start pose first).
+        """Polylines of the base's centre for each drive of the plan (start pose first),
+        drop-off trips included.
 
         Each leg is the straight docking drive out of the previous base, the shortest path
         around the grown obstacles, and the docking drive into the next base (see
@@ -135,7 +200,9 @@ class ScenePlan:
         """
         world = NavWorld.of(self.scene, self.costs.robot)
         poses = [np.asarray(self.scene.robot.start, dtype=np.float64)]
-        poses += [np.asarray(s.base) for s in self.steps]
+        poses += [
+            np.asarray(s.base if isinstance(s, PlannedStep) else s.pose) for s in self.stops()
+        ]
         dock, _, _ = world.docking(np.array(poses))
         out: list[list[tuple[float, float]]] = []
         for i in range(1, len(poses)):

@@ -24,7 +24,7 @@ from tableclear.cli._costs import (
 )
 from tableclear.cli._solve import check_method
 from tableclear.costs.collisions import DEFAULT_MARGIN
-from tableclear.pipeline import ScenePlan, plan_scene
+from tableclear.pipeline import PlannedVisit, ScenePlan, plan_scene
 from tableclear.planning.solve import METHODS
 from tableclear.planning.validate import check_plan
 from tableclear.plots import plot_plan
@@ -33,10 +33,14 @@ from tableclear.scene import load_scene
 
 
 def render_scene_plan(sp: ScenePlan, out: Console, title: str) -> None:
-    """Print a scene plan: one row per grasp, with its base pose, grasp and times."""
+    """Print a scene plan: one row per grasp, with its base pose, grasp and times, and one
+    per drop-off visit; with a finite tray, the load after each row."""
     t = Table(title=title)
     cols = ["#", "object", "base x y yaw", "grasp", "nav s", "pick s", "t s"]
     blocked = any(s.after for s in sp.steps)
+    capacity = sp.problem.capacity
+    if capacity is not None:
+        cols.append("tray")
     if blocked:
         cols.append("after")
     for col in cols:
@@ -44,8 +48,28 @@ def render_scene_plan(sp: ScenePlan, out: Console, title: str) -> None:
             col, justify="left" if col in ("object", "grasp", "after") else "right", no_wrap=True
         )
     elapsed = 0.0
-    for i, s in enumerate(sp.steps, 1):
+    load = 0
+    i = 0
+    for s in sp.stops():
+        if isinstance(s, PlannedVisit):
+            elapsed += s.nav + s.unload
+            load = 0
+            x, y, yaw = s.pose
+            t.add_row(
+                "",
+                f"[bold]drop-off {s.dropoff_id}[/]",
+                f"{x:+.2f} {y:+.2f} {math.degrees(yaw):+4.0f}°",
+                f"unload {s.load}",
+                f"{s.nav:.2f}",
+                f"{s.unload:.2f}",
+                f"{elapsed:.2f}",
+                *([f"0/{capacity}"] if capacity is not None else []),
+                *([""] if blocked else []),
+            )
+            continue
+        i += 1
         elapsed += s.nav + s.pick
+        load += sp.problem.actions[s.action].load
         x, y, yaw = s.base
         t.add_row(
             str(i),
@@ -55,11 +79,18 @@ def render_scene_plan(sp: ScenePlan, out: Console, title: str) -> None:
             f"{s.nav:.2f}",
             f"{s.pick:.2f}",
             f"{elapsed:.2f}",
+            *([f"{load}/{capacity}"] if capacity is not None else []),
             *([", ".join(s.after)] if blocked else []),
         )
     out.print(t)
     if blocked:
         out.print("after: the objects a grasp's motion would hit, so they are grasped before it")
+    if sp.visits:
+        out.print(
+            f"{len(sp.visits)} drop-off visits; pick s of a visit is its unload time"
+            + (f"; tray: slots used of {capacity}" if capacity is not None else ""),
+            highlight=False,
+        )
     p = sp.plan
     proof = "optimal (proven)" if p.optimal else f"gap ≤ {100 * p.gap:.2f} %"
     out.print(
