@@ -3,6 +3,8 @@ room, ``robot show``'s tray."""
 
 from __future__ import annotations
 
+import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -21,6 +23,7 @@ def run(*args: str) -> subprocess.CompletedProcess[str]:
         capture_output=True,
         text=True,
         timeout=300,
+        env={**os.environ, "COLUMNS": "200"},  # rich tables unwrapped
     )
 
 
@@ -101,3 +104,51 @@ def test_robot_show_prints_the_tray(tmp_path: Path) -> None:
     data["tray"]["slots"] = "unlimited"
     bad.write_text(yaml.safe_dump(data))
     assert "unlimited slots" in run("robot", "show", str(bad)).stdout
+
+
+def test_scene_random_canteen_is_seeded_and_checked(tmp_path: Path) -> None:
+    a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
+    for p in (a, b):
+        out = run(
+            "scene", "random", "--layout", "canteen", "--tables", "4", "--objects", "16",
+            "--seed", "3", "-o", str(p),
+        )  # fmt: skip
+        assert out.returncode == 0, out.stderr
+    assert a.read_bytes() == b.read_bytes()
+    assert "4 tables, 16 objects" in out.stdout
+    assert run("scene", "check", str(a)).returncode == 0
+    bad = run("scene", "random", "--tables", "2", "-o", str(tmp_path / "c.yaml"))
+    assert bad.returncode == 2 and "--layout canteen" in bad.stderr
+    assert "Traceback" not in bad.stderr
+    bad = run("scene", "random", "--layout", "hall", "-o", str(tmp_path / "c.yaml"))
+    assert bad.returncode == 2 and "--layout" in bad.stderr
+
+
+def test_plan_of_a_canteen_lists_its_dropoff_visits(tmp_path: Path) -> None:
+    scene = tmp_path / "c.yaml"
+    assert run(
+        "scene", "random", "--layout", "canteen", "--tables", "2", "--objects", "5",
+        "--seed", "1", "-o", str(scene),
+    ).returncode == 0  # fmt: skip
+    data = yaml.safe_load(scene.read_text())
+    data["robot"]["tray_slots"] = 2
+    scene.write_text(yaml.safe_dump(data))
+    out = run("plan", str(scene), "-o", str(tmp_path / "p.json"))
+    assert out.returncode == 0, out.stderr
+    text = " ".join(out.stdout.split())
+    assert "drop-off counter" in text and "drop-off visits" in text
+    plan = json.loads((tmp_path / "p.json").read_text())
+    kinds = [s.get("kind", "grasp") for s in plan["sequence"]]
+    assert kinds[-1] == "dropoff" and kinds.count("dropoff") >= 3  # 5 objects, 2 slots
+
+
+def test_bench_rooms_runs_and_reports(tmp_path: Path) -> None:
+    out = run(
+        "bench", "rooms", "--scenes", "1", "--tables", "2", "--objects", "4",
+        "--capacity", "2", "--out", str(tmp_path),
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert "checks passed" in " ".join(out.stdout.split())
+    assert (tmp_path / "results.csv").exists() and (tmp_path / "rooms.png").exists()
+    bad = run("bench", "rooms", "--capacity", "many", "--out", str(tmp_path))
+    assert bad.returncode == 2 and "--capacity" in bad.stderr and "Traceback" not in bad.stderr

@@ -193,3 +193,68 @@ def clutter_cmd(
     )
     _fail(report.violations)
     console.print("checks passed: no safe plan touches an object still on the table")
+
+
+def _capacity(text: str) -> int | None:
+    if text.strip().lower() == "unlimited":
+        return None
+    try:
+        return int(text)
+    except ValueError:
+        raise UserInputError(
+            f"--capacity: {text!r} is not a number of tray slots; give an integer >= 1 or "
+            "'unlimited'"
+        ) from None
+
+
+@bench_app.command("rooms")
+def rooms_cmd(
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")],
+    scenes: Annotated[int, typer.Option(help="Number of random canteens.")] = 25,
+    tables: Annotated[int, typer.Option(help="Tables per canteen.")] = 3,
+    objects: Annotated[int, typer.Option("--objects", "-n", help="Objects per canteen.")] = 12,
+    capacity: Annotated[
+        str, typer.Option(help="Tray slots (an integer >= 1, or 'unlimited').")
+    ] = "4",
+    seed: Annotated[int, typer.Option(help="Seed of the scenes.")] = 0,
+    lam: Annotated[float, typer.Option("--lambda", help="Translation step λ, m.")] = 0.25,
+    phi: Annotated[float, typer.Option("--phi", help="Yaw step φ, degrees.")] = 45.0,
+    q: Annotated[float, typer.Option("--q", help="Naive baseline's stop spacing, m.")] = 0.25,
+    jobs: Annotated[int, typer.Option("--jobs", "-j", help="Worker processes.")] = 1,
+) -> None:
+    """Canteens with several tables, a tray and a drop-off: DP against the heuristic and
+    naive baselines; fails if a plan is invalid or DP loses."""
+    from tableclear.experiments import rooms
+
+    cap = _capacity(capacity)
+    rooms.check_options(scenes, tables, objects, cap, lam, phi, q, jobs)
+    with _progress() as bar:
+        task = bar.add_task("canteens", total=scenes)
+        report = rooms.run_rooms(
+            scenes,
+            tables,
+            objects,
+            cap,
+            seed,
+            lam,
+            phi,
+            q,
+            jobs,
+            on_done=lambda _: bar.advance(task),
+        )
+    summary = rooms.write_outputs(report, out)
+    console.print(rooms.summary_table(summary))
+    ct = summary["cost_time_s"]
+    console.print(
+        f"cost computation per canteen: median {ct['median']:.3f} s; reachable objects "
+        f"{summary['objects']['reachable']}/{summary['objects']['total']}; wall time "
+        f"{report.wall_time_s:.1f} s with {jobs} job(s)",
+        highlight=False,
+    )
+    console.print(f"wrote {out}/results.csv, summary.json, rooms.png", highlight=False)
+    _fail(report.violations)
+    console.print(
+        "checks passed: every plan valid (capacity, drop-offs, cost), DP proven optimal and "
+        "no worse than either baseline on every canteen",
+        highlight=False,
+    )
