@@ -122,7 +122,7 @@ def validate_plan(problem: Problem, plan: Plan, rel_tol: float = 1e-9) -> list[s
     at: int | None = None
     total = 0.0
     visits = {v.after: v for v in plan.dropoffs}
-    errors += _check_visits(problem, plan)
+    errors += _check_visits(problem, plan, rel_tol)
     cap = problem.capacity
     load = 0
     for i, s in enumerate(plan.sequence):
@@ -222,7 +222,7 @@ def validate_plan(problem: Problem, plan: Plan, rel_tol: float = 1e-9) -> list[s
     return errors
 
 
-def _check_visits(problem: Problem, plan: Plan) -> list[str]:
+def _check_visits(problem: Problem, plan: Plan, rel_tol: float) -> list[str]:
     """The structural defects of the plan's drop-off visits."""
     errors: list[str] = []
     n, k = len(plan.sequence), len(problem.dropoffs)
@@ -234,7 +234,7 @@ def _check_visits(problem: Problem, plan: Plan) -> list[str]:
                 f"{where}: drop-off {v.dropoff} does not exist"
                 + (f" (the problem has {k})" if k else " (the problem has none)")
             )
-        elif not _close(float(problem.dropoffs[v.dropoff].unload_time), v.unload, 1e-9):
+        elif not _close(float(problem.dropoffs[v.dropoff].unload_time), v.unload, rel_tol):
             errors.append(
                 f"{where}: unload {v.unload} differs from the problem's "
                 f"{float(problem.dropoffs[v.dropoff].unload_time)}"
