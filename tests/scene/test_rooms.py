@@ -255,6 +255,15 @@ def test_tray_capacity_zero(tmp_path: Path) -> None:
     assert "robot.tray_slots" in msg and "at least 1 slot" in msg and "(value: 0)" in msg
 
 
+@pytest.mark.parametrize("value", ["lots", 2.5, True, -3])
+def test_tray_capacity_not_a_count(tmp_path: Path, value: object) -> None:
+    data = room_scene()
+    data["robot"]["tray_slots"] = value
+    msg = only_error(tmp_path, data)
+    assert msg.startswith(f"{tmp_path / 'room.yaml'}: robot.tray_slots: "), msg
+    assert "'unlimited'" in msg and f"(value: {json.dumps(value)})" in msg
+
+
 def test_object_needing_more_slots_than_the_tray_has(tmp_path: Path) -> None:
     data = room_scene()
     data["robot"]["tray_slots"] = 1

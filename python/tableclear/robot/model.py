@@ -142,21 +142,35 @@ class GripperSpec(_Model):
     lift_height: float = Field(ge=0)
 
 
+TraySlots = int | Literal["unlimited"]
+"""A tray capacity in slots: an integer >= 1, or ``"unlimited"``."""
+
+
+def check_tray_slots(v: object) -> object:
+    """A tray capacity's check before its type (one clear message for any bad value; shared
+    by the robot file's ``tray.slots`` and a scene's ``robot.tray_slots``)."""
+    if v is None or v == "unlimited":
+        return v
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise ValueError(f"must be an integer >= 1 or 'unlimited', got {v!r}")
+    if v < 1:
+        raise ValueError(
+            f"a tray holds at least 1 slot, got {v}; give an integer >= 1 or 'unlimited'"
+        )
+    return v
+
+
 class TraySpec(_Model):
     """The tray: where grasped objects are released (the TCP pose in the mobile base frame)
     and how many slots it has (an integer >= 1, or ``"unlimited"``)."""
 
     place: PoseSpec
-    slots: int | Literal["unlimited"] = 4
+    slots: TraySlots = 4
 
-    @field_validator("slots")
+    @field_validator("slots", mode="before")
     @classmethod
-    def _slots(cls, v: int | Literal["unlimited"]) -> int | Literal["unlimited"]:
-        if isinstance(v, int) and v < 1:
-            raise ValueError(
-                f"a tray holds at least 1 slot, got {v}; give an integer >= 1 or 'unlimited'"
-            )
-        return v
+    def _slots(cls, v: object) -> object:
+        return check_tray_slots(v)
 
 
 class CapsuleSpec(_Model):

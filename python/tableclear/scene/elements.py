@@ -8,13 +8,14 @@ quaternions as (x, y, z, w)). :mod:`tableclear.scene.schema` assembles them into
 from __future__ import annotations
 
 import math
-from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 from shapely.geometry import Polygon
 
 from tableclear.geometry import FloatArray, planar_matrix, pose_matrix
+from tableclear.robot.model import TraySlots as TraySlots
+from tableclear.robot.model import check_tray_slots
 
 QUATERNION_TOLERANCE = 1e-3
 """A quaternion whose norm is within this of 1 is normalised; anything else is an error."""
@@ -25,21 +26,10 @@ Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 Pose2D = tuple[float, float, float]
-TraySlots = int | Literal["unlimited"]
-"""A tray capacity in slots: an integer >= 1, or ``"unlimited"``."""
 
 
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, populate_by_name=True)
-
-
-def check_tray_slots(v: TraySlots | None) -> TraySlots | None:
-    """A tray capacity's own check (shared by the scene and the robot file)."""
-    if isinstance(v, int) and v < 1:
-        raise ValueError(
-            f"a tray holds at least 1 slot, got {v}; give an integer >= 1 or 'unlimited'"
-        )
-    return v
 
 
 def _simple_polygon(v: list[Vec2], what: str) -> list[Vec2]:
@@ -158,9 +148,9 @@ class RobotStart(_Model):
     start: Pose2D
     tray_slots: TraySlots | None = None
 
-    @field_validator("tray_slots")
+    @field_validator("tray_slots", mode="before")
     @classmethod
-    def _slots(cls, v: TraySlots | None) -> TraySlots | None:
+    def _slots(cls, v: object) -> object:
         return check_tray_slots(v)
 
 
