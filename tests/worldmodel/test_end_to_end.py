@@ -219,3 +219,29 @@ def test_hidden_object_is_kept_and_taken_object_removed(hidden: bool) -> None:
             assert len(wm.anchors()) == 2  # not yet: 0.5 s unseen
     names = sorted(a.class_name for a in wm.anchors())
     assert names == (["003_cracker_box", "025_mug"] if hidden else ["003_cracker_box"])
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_canteen_is_anchored_table_by_table(seed: int) -> None:
+    from tableclear.execution import match_truth
+    from tableclear.scene.layouts import canteen_scene
+    from tableclear.worldmodel.rig import rig_for_tables
+
+    truth = canteen_scene(seed, 3, 9)
+    rig = rig_for_tables(truth.tables)
+    sim = SimulatedDetector(truth, rig, seed=seed)
+    wm = WorldModel(rig)
+    for step in sim.frames(30):
+        wm.update(step)
+    result = wm.to_room_scene(truth.model_copy(update={"objects": []}))
+    est = check_scene(result.scene, "world model")
+    # The room is the template's; each estimate stands on (and names) its true object's table.
+    assert est.tables == truth.tables and est.dropoffs == truth.dropoffs
+    assert est.obstacles == truth.obstacles
+    match = match_truth(est, truth, 0.05)
+    assert len(match) >= len(truth.objects) - 1
+    for oid, tid in match.items():
+        o, t = est.object(oid), truth.object(tid)
+        assert o.table == t.table
+        assert o.position[2] == est.table_by_id(o.table).top_height
+        assert np.hypot(*np.subtract(o.position[:2], t.position[:2])) < 0.03

@@ -27,15 +27,19 @@ from tableclear.geometry import matrix_to_quat, quat_from_yaw, quat_to_matrix, y
 from tableclear.pipeline import ScenePlan, plan_scene
 from tableclear.plots import plot_plan, plot_world_model
 from tableclear.scene import check_scene, load_scene, random_scene
-from tableclear.scene.schema import Scene
+from tableclear.scene.layouts import canteen_scene
+from tableclear.scene.schema import SCENE_FORMAT_V1, Scene
 from tableclear.worldmodel import (
     SimulatedDetector,
     WorldModel,
     default_detector_params,
     default_rig,
 )
+from tableclear.worldmodel.rig import rig_for_tables
 
 DEFAULT_OUT = Path("tableclear-out")
+CANTEEN_TABLES = 3
+CANTEEN_OBJECTS = 9
 REPORT_FORMAT = "tableclear-demo-report/1"
 
 
@@ -172,7 +176,12 @@ def _bumped(truth: Scene, spec: str) -> Scene:
 def demo_cmd(
     scene: Annotated[
         Path | None,
-        typer.Option("--scene", help="Ground-truth scene file; default: the built-in scene."),
+        typer.Option(
+            "--scene",
+            help="Ground-truth scene file, or 'canteen' for a seeded canteen "
+            f"({CANTEEN_TABLES} tables, {CANTEEN_OBJECTS} objects, a drop-off counter, the "
+            "robot's tray); default: the built-in scene.",
+        ),
     ] = None,
     seed: Annotated[
         int, typer.Option(help="Seed of the default scene, the detector and the execution.")
@@ -210,7 +219,12 @@ def demo_cmd(
     t0 = time.perf_counter()
     if scene is not None and clutter:
         raise UserInputError("--clutter: give either --scene FILE or --clutter, not both")
-    if scene is not None:
+    if scene is not None and str(scene) == "canteen" and not scene.exists():
+        truth = check_scene(
+            canteen_scene(seed, CANTEEN_TABLES, CANTEEN_OBJECTS), f"<canteen, seed {seed}>"
+        )
+        source = f"canteen_scene({seed}, {CANTEEN_TABLES}, {CANTEEN_OBJECTS})"
+    elif scene is not None:
         truth = load_scene(str(scene))
         source = str(scene)
     elif clutter:
@@ -222,12 +236,13 @@ def demo_cmd(
     console.rule(f"[bold]tableclear demo[/] · ground truth {source}: {len(truth.objects)} objects")
 
     # 1. External cameras -> world model -> the planner's scene.
-    rig = default_rig()
+    # The shipped rig watches the paper's single table; a room gets two cameras per table.
+    rig = default_rig() if truth.format == SCENE_FORMAT_V1 else rig_for_tables(truth.tables)
     detector = SimulatedDetector(truth, rig, default_detector_params(), seed)
     wm = WorldModel(rig)
     for step in detector.frames(frames):
         wm.update(step)
-    result = wm.to_scene(truth.table, truth.robot, truth.room, truth.obstacles)
+    result = wm.to_room_scene(truth.model_copy(update={"objects": []}))
     est = check_scene(result.scene, "<world model scene>")
     if truth.objects and not est.objects:
         raise UserInputError(

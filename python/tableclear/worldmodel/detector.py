@@ -94,11 +94,11 @@ def visible_fractions(
 ) -> FloatArray:
     """Fraction (n_objects,) of each object's camera-facing surface that the camera sees.
 
-    Ray casting against every object of the scene and its table; see
+    Ray casting against every object of the scene and its tables; see
     :func:`tableclear.worldmodel.shapes.visible_fractions`.
     """
     objects = [(o.class_name, o.T_world_object) for o in scene.objects]
-    return shapes_visible_fractions(objects, camera, library, grid, scene.table)
+    return shapes_visible_fractions(objects, camera, library, grid, scene.tables)
 
 
 class SimulatedDetector:
@@ -195,19 +195,28 @@ class SimulatedDetector:
                 R_world_object[j] = R_world_object[j] @ planar_matrix(0.0, 0.0, yaw)[:3, :3]
             elif flip[j]:
                 R_world_object[j] = R_world_object[j] @ planar_matrix(0.0, 0.0, np.pi)[:3, :3]
-        # False positives: spurious detections anywhere on the table top.
+        # False positives: spurious detections anywhere on a table top (a uniform table of
+        # several, then a uniform point on it; one table draws exactly as it always did).
         n_fp = int(rng.poisson(prm.false_positives_per_frame))
         if n_fp:
-            length, width, height = self.scene.table.size
+            tables = self.scene.tables
+            which = (
+                np.zeros(n_fp, dtype=np.int64)
+                if len(tables) == 1
+                else rng.integers(len(tables), size=n_fp)
+            )
+            size = np.array([tables[int(k)].size for k in which])
             local = np.column_stack(
                 [
-                    rng.uniform(-length / 2, length / 2, n_fp),
-                    rng.uniform(-width / 2, width / 2, n_fp),
-                    np.full(n_fp, height),
+                    rng.uniform(-size[:, 0] / 2, size[:, 0] / 2),
+                    rng.uniform(-size[:, 1] / 2, size[:, 1] / 2),
+                    size[:, 2],
                     np.ones(n_fp),
                 ]
             )
-            fp_world = (local @ self.scene.table.T_world_table.T)[:, :3]
+            fp_world = np.array(
+                [(tables[int(k)].T_world_table @ v)[:3] for k, v in zip(which, local, strict=True)]
+            ).reshape(-1, 3)
             p_world = np.vstack([p_world, fp_world])
             R_world_object = np.concatenate(
                 [

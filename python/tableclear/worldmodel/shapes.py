@@ -54,12 +54,14 @@ class ShapeSet:
         cls,
         objects: Sequence[tuple[str, FloatArray]],
         library: ObjectLibrary,
-        table: Table | None = None,
+        table: Table | Sequence[Table] | None = None,
     ) -> ShapeSet:
-        """Shapes of objects given as (class name, ``T_world_object``), and the table if given."""
+        """Shapes of objects given as (class name, ``T_world_object``), and the table (or
+        tables) if given."""
         box: list[tuple[FloatArray, FloatArray, FloatArray, FloatArray, int]] = []
         cyl: list[tuple[FloatArray, FloatArray, float, float, int]] = []
-        if table is not None:
+        tables = [] if table is None else [table] if isinstance(table, Table) else list(table)
+        for table in tables:
             t_table = table.T_world_table
             length, width, height = table.size
             box.append(
@@ -205,7 +207,7 @@ def visible_fractions(
     camera: Camera,
     library: ObjectLibrary,
     grid: int,
-    table: Table | None = None,
+    table: Table | Sequence[Table] | None = None,
     targets: Sequence[int] | None = None,
     samples: Mapping[str, FloatArray] | None = None,
 ) -> FloatArray:

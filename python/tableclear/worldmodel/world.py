@@ -23,7 +23,15 @@ from tableclear.geometry import (
     yaw_of_matrix,
 )
 from tableclear.scene.library import ObjectLibrary, default_library
-from tableclear.scene.schema import Obstacle, RobotStart, Room, Scene, SceneObject, Table
+from tableclear.scene.schema import (
+    SCENE_FORMAT_V1,
+    Obstacle,
+    RobotStart,
+    Room,
+    Scene,
+    SceneObject,
+    Table,
+)
 from tableclear.scene.validate import object_footprint
 from tableclear.worldmodel.anchoring import Anchor, Anchoring, AnchoringParams
 from tableclear.worldmodel.association import Clusters, Similarity, associate_cameras
@@ -241,48 +249,62 @@ class WorldModel:
         room: Room | None = None,
         obstacles: Sequence[Obstacle] = (),
     ) -> SceneResult:
-        """A planner scene of the confirmed anchors on ``table``.
+        """A ``tableclear-scene/1`` planner scene of the confirmed anchors on ``table``
+        (with ``obstacles`` added); see :meth:`to_room_scene`."""
+        template = Scene.from_v1(table, [], robot_start, room)
+        if obstacles:
+            template = template.model_copy(update={"obstacles": [*template.obstacles, *obstacles]})
+        return self.to_room_scene(template)
 
-        Each object is placed resting on the table top, upright, with only its yaw kept
-        (the planner's objects stand on the table; a cylinder's yaw is 0, as it is
-        meaningless). Anchors farther than ``off_table_distance`` outside the table are
-        left out; objects overhanging the edge are moved in; overlapping objects are
-        pushed apart along the line between their centres, the less certain one moving
-        more. Every change is listed in ``notes``.
+    def to_room_scene(self, template: Scene) -> SceneResult:
+        """A planner scene of the confirmed anchors: ``template`` (its tables, drop-offs,
+        obstacles, robot and room) with the anchors as its objects.
+
+        Each anchor goes to the table nearest to it and is placed resting on that table's
+        top, upright, with only its yaw kept (the planner's objects stand on a table; a
+        cylinder's yaw is 0, as it is meaningless); in a ``/2`` scene the object names its
+        table. Anchors farther than ``off_table_distance`` outside every table are left out;
+        objects overhanging their table's edge are moved in; overlapping objects are pushed
+        apart along the line between their centres, the less certain one moving more. Every
+        change is listed in ``notes``.
         """
         notes: list[str] = []
         lib = self.library
-        top_z = table.top_height
-        table_poly = table.polygon()
-        inner = table.polygon(inflate=-SCENE_EDGE_MARGIN)
+        tables = template.tables
+        polys = [t.polygon() for t in tables]
+        inners = [t.polygon(inflate=-SCENE_EDGE_MARGIN) for t in tables]
+        name_tables = template.format != SCENE_FORMAT_V1
+        where = "the table" if len(tables) == 1 else "every table"
         objs: list[SceneObject] = []
+        on: list[int] = []
         weight: list[float] = []
         for a in self.anchors():
-            xy = a.position[:2]
-            dist_out = (
-                table_poly.exterior.distance(Point(xy))
-                if not table_poly.contains(Point(xy))
-                else 0.0
-            )
-            if dist_out > self.params.off_table_distance:
+            p = Point(a.position[:2])
+            out_by = [0.0 if poly.contains(p) else poly.exterior.distance(p) for poly in polys]
+            k = int(np.argmin(out_by))
+            if out_by[k] > self.params.off_table_distance:
                 notes.append(
-                    f"{a.id} ({a.class_name}) at {np.round(xy, 3).tolist()} is {dist_out:.3f} m "
-                    "off the table: left out"
+                    f"{a.id} ({a.class_name}) at {np.round(a.position[:2], 3).tolist()} is "
+                    f"{out_by[k]:.3f} m off {where}: left out"
                 )
                 continue
             yaw = 0.0
             if a.orientation is not None and lib[a.class_name].shape == "box":
                 yaw = yaw_of_matrix(quat_to_matrix(a.orientation))
             sigma = float(np.sqrt(max(np.linalg.eigvalsh(a.covariance[:2, :2]).max(), 0.0)))
-            objs.append(_scene_object(a.id, a.class_name, xy, yaw, top_z, sigma))
+            o = _scene_object(a.id, a.class_name, a.position[:2], yaw, tables[k].top_height, sigma)
+            if name_tables:
+                o = o.model_copy(update={"table": tables[k].id})
+            objs.append(o)
+            on.append(k)
             weight.append(float(np.trace(a.covariance)))
         # Move overhanging objects in, then separate overlapping ones; repeat to settle.
         for _ in range(50):
             moved = False
             for i, o in enumerate(objs):
                 fp = object_footprint(o, lib)
-                if not inner.contains(fp):
-                    shift = _inside_shift(fp, table)
+                if not inners[on[i]].contains(fp):
+                    shift = _inside_shift(fp, tables[on[i]])
                     if shift is not None:
                         objs[i] = _shifted(o, shift)
                         moved = True
@@ -304,23 +326,20 @@ class WorldModel:
                 break
         out: list[SceneObject] = []
         anchors = {a.id: a for a in self.anchors()}
-        for o in objs:
+        for i, o in enumerate(objs):
             moved_by = float(
                 np.linalg.norm(np.subtract(o.position[:2], anchors[o.id].position[:2]))
             )
             if moved_by > 1e-3:
                 notes.append(f"{o.id} ({o.class_name}) moved {moved_by * 1000:.0f} mm to fit")
             fp = object_footprint(o, lib)
-            if not table_poly.contains(fp) or any(
+            if not polys[on[i]].contains(fp) or any(
                 fp.intersection(object_footprint(p, lib)).area > 1e-6 for p in out
             ):
                 notes.append(f"{o.id} ({o.class_name}) does not fit on the table: left out")
                 continue
             out.append(o)
-        scene = Scene.from_v1(table, out, robot_start, room)
-        if obstacles:
-            scene = scene.model_copy(update={"obstacles": [*scene.obstacles, *obstacles]})
-        return SceneResult(scene, notes)
+        return SceneResult(template.model_copy(update={"objects": out}), notes)
 
 
 def _rotate_quats(q_world_camera: FloatArray, q_camera: FloatArray) -> FloatArray:
