@@ -248,7 +248,8 @@ class WorldModel:
         meaningless). Anchors farther than ``off_table_distance`` outside the table are
         left out; objects overhanging the edge are moved in; overlapping objects are
         pushed apart along the line between their centres, the less certain one moving
-        more. Every change is listed in ``notes``.
+        more. Every change is listed in ``notes``. ``room`` and ``obstacles`` (the template
+        scene's) are kept in the scene.
         """
         notes: list[str] = []
         lib = self.library
