@@ -89,3 +89,17 @@ def test_bad_options_name_the_option() -> None:
         rooms.check_options(1, 0, 5, 2, 0.25, 45.0, 0.25, 1)
     with pytest.raises(UserInputError, match="--capacity"):
         rooms.check_options(1, 2, 5, 0, 0.25, 45.0, 0.25, 1)
+
+
+@pytest.mark.parametrize("seed", [0, 4])
+def test_a_v1_scene_and_its_migration_give_the_same_plan(seed: int) -> None:
+    from tableclear.pipeline import plan_scene
+    from tableclear.scene.generate import random_scene
+
+    v1 = random_scene(seed, 6, clutter="dense")
+    a = plan_scene(v1, cache=NpzCache(enabled=False))
+    b = plan_scene(v1.migrated(), cache=NpzCache(enabled=False))
+    assert a.problem.capacity is None and not a.problem.dropoffs
+    assert b.problem.capacity is None and not b.problem.dropoffs
+    assert a.plan.to_json()["sequence"] == b.plan.to_json()["sequence"]
+    assert a.plan.cost == b.plan.cost and not a.plan.dropoffs

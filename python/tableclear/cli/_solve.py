@@ -12,7 +12,7 @@ from rich.table import Table
 
 from tableclear.cli._app import app, console
 from tableclear.errors import UserInputError
-from tableclear.planning.plan import Plan
+from tableclear.planning.plan import DropoffVisit, Plan
 from tableclear.planning.problem import Problem
 from tableclear.planning.solve import METHODS, solve
 from tableclear.planning.tsplib import read_tsplib, solve_tsplib
@@ -70,7 +70,15 @@ def render_plan(plan: Plan, out: Console, title: str = "plan") -> None:
     for col in ("#", "object", "base", "nav [s]", "grasp [s]", "elapsed [s]"):
         table.add_column(col, justify="right")
     elapsed = 0.0
-    for i, s in enumerate(plan.sequence, 1):
+    i = 0
+    for s in plan.steps():
+        if isinstance(s, DropoffVisit):
+            elapsed += s.nav + s.unload
+            table.add_row(
+                "", f"drop-off {s.dropoff}", "", f"{s.nav:.3f}", f"{s.unload:.3f}", f"{elapsed:.3f}"
+            )
+            continue
+        i += 1
         elapsed += s.nav + s.grasp
         table.add_row(
             str(i), str(s.object), str(s.base), f"{s.nav:.3f}", f"{s.grasp:.3f}", f"{elapsed:.3f}"

@@ -295,7 +295,15 @@ def unreachable_reason(
     if mine.any():
         hit = before_collisions.hits[mine]
         if not hit.any():
-            return "every motion that reaches it hits the table, the mobile base or the arm itself"
+            return (
+                "every motion that reaches it hits "
+                + (
+                    "the table"
+                    if len(scene.tables) == 1 and not scene.obstacles
+                    else "a table, an obstacle"
+                )
+                + ", the mobile base or the arm itself"
+            )
         common = np.flatnonzero(hit.all(axis=0))
         names = ", ".join(
             scene.objects[m].id for m in (common if len(common) else hit.any(0).nonzero()[0])

@@ -143,7 +143,9 @@ def _colliding_steps(costs: CostModel, plan: Plan) -> int:
 
 
 def _reduce(plan: Plan, colliding: int) -> MethodResult:
-    nav = math.fsum(s.nav for s in plan.sequence) + (plan.end_nav or 0.0)
+    # Drop-off trips count as navigation (a /1 scene has none).
+    legs = [*(s.nav for s in plan.sequence), *(v.nav + v.unload for v in plan.dropoffs)]
+    nav = math.fsum(legs) + (plan.end_nav or 0.0)
     return MethodResult(
         plan.method,
         plan.cost,
