@@ -103,7 +103,8 @@ class ContactChecker:
     robot
         The robot (with a collision model).
     table
-        The true table (a solid block down to the floor, :func:`table_box`).
+        The true table, or every table of the room (each a solid block down to the floor,
+        :func:`table_box`; a contact with any is reported as the table).
     library
         Object classes of the true objects.
     resolution
@@ -115,7 +116,7 @@ class ContactChecker:
     def __init__(
         self,
         robot: RobotModel,
-        table: Table,
+        table: Table | Sequence[Table],
         library: ObjectLibrary,
         resolution: float = DEFAULT_RESOLUTION,
         margin: float = 0.0,
@@ -124,7 +125,7 @@ class ContactChecker:
             raise ValueError(f"contact margin must be a finite length >= 0 in m, got {margin!r}")
         self.checker = PickChecker(robot, resolution=resolution)
         self.robot = robot
-        self.table = table_box(table)
+        self.tables = [table_box(t) for t in ([table] if isinstance(table, Table) else table)]
         self.library = library
         self.margin = float(margin)
 
@@ -167,7 +168,7 @@ class ContactChecker:
         segs = np.stack([np.stack([np.asarray(g.q0), np.asarray(g.q1)]) for g in legs])
         modes = [g.mode for g in legs]
         found = self.checker.check_segments(
-            T_world_arm, segs, modes, obstacles, width, payload, fixed=[self.table], full=True
+            T_world_arm, segs, modes, obstacles, width, payload, fixed=self.tables, full=True
         )
         hits, robot = found.hits, found.excluded
         out: list[tuple[int, str]] = []

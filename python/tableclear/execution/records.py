@@ -3,8 +3,8 @@
 :class:`ExecutionParams` sets up a run of :func:`tableclear.execution.execute`; the run
 returns an :class:`ExecutionResult` of :class:`StepRecord` (per object), :class:`DriveRecord`,
 :class:`AttemptRecord` (per grasp attempt, with the contacts its legs made with the true
-objects, :class:`~tableclear.execution.contacts.Contact`), :class:`ReplanRecord` and a
-:class:`Sample` timeline.
+objects, :class:`~tableclear.execution.contacts.Contact`), :class:`ReplanRecord`,
+:class:`DropoffRecord` (per trip to a drop-off) and a :class:`Sample` timeline.
 """
 
 from __future__ import annotations
@@ -162,7 +162,9 @@ class DriveRecord:
     """One drive of the base: planned (modelled) against executed time.
 
     ``via`` lists the base poses passed on the way (a chain of the closed navigation
-    matrix); ``factor`` is the speed factor.
+    matrix; K + d for drop-off d); ``factor`` is the speed factor. ``origin`` is None from
+    the start pose and from a drop-off (``from_dropoff``, its id; the planned time is its
+    ``from_nav``).
     """
 
     start: float
@@ -173,6 +175,80 @@ class DriveRecord:
     executed: float
     factor: float
     path: list[tuple[float, float]]
+    from_dropoff: str | None = None
+
+
+@dataclass(frozen=True)
+class DropoffRecord:
+    """One trip to a drop-off: the drive there (planned against executed) and the unloading.
+
+    Attributes
+    ----------
+    start
+        Time the drive there began, s.
+    dropoff, dropoff_id
+        Index into ``CostModel.dropoffs``, and the scene's id.
+    origin
+        Base index the robot drove from (None: the start pose or another drop-off).
+    planned, executed, factor
+        The drive's planned time (the drop-off's ``to_nav`` entry), executed time and speed
+        factor.
+    unload
+        Time spent unloading (the drop-off's ``unload_time``, not scaled), s.
+    slots, objects
+        Tray slots unloaded, and the world-model ids of the objects.
+    why
+        ``planned`` (a visit of the plan in force), ``tray full`` (the next object did not
+        fit: a safety net that exact replans leave unused) or ``final`` (after the last
+        object).
+    via, path
+        Nodes passed on the way (as :attr:`DriveRecord.via`) and the base's polyline.
+    """
+
+    start: float
+    dropoff: int
+    dropoff_id: str
+    origin: int | None
+    planned: float
+    executed: float
+    factor: float
+    unload: float
+    slots: int
+    objects: tuple[str, ...]
+    why: str
+    via: list[int] = field(default_factory=list)
+    path: list[tuple[float, float]] = field(default_factory=list)
+
+    @property
+    def end(self) -> float:
+        """Time the tray was empty, s."""
+        return self.start + self.executed + self.unload
+
+    def describe(self) -> str:
+        """One line for the log."""
+        via = f" via {len(self.via)} poses" if self.via else ""
+        return (
+            f"drop-off {self.dropoff_id} ({self.why}){via}: drive planned {self.planned:.2f} s, "
+            f"took {self.executed:.2f} s; unloaded {self.slots} slots "
+            f"({', '.join(self.objects)}) in {self.unload:.2f} s"
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        """The trip as a JSON object."""
+        return {
+            "start": self.start,
+            "dropoff": self.dropoff,
+            "dropoff_id": self.dropoff_id,
+            "origin": self.origin,
+            "planned": self.planned,
+            "executed": self.executed,
+            "factor": self.factor,
+            "unload": self.unload,
+            "slots": self.slots,
+            "objects": list(self.objects),
+            "why": self.why,
+            "via": self.via,
+        }
 
 
 @dataclass(frozen=True)
@@ -283,7 +359,9 @@ class Sample:
     """The state at one time of the timeline, for drawing.
 
     ``tcp`` is the gripper's (x, y) in the world, ``carried`` the true id of the object in
-    the gripper, ``on_table`` the true objects still on the table with their (x, y, yaw).
+    the gripper, ``on_table`` the true objects still on the table with their (x, y, yaw),
+    ``tray`` the slots taken on the tray and ``delivered`` the objects unloaded at
+    drop-offs so far.
     """
 
     t: float
@@ -292,6 +370,8 @@ class Sample:
     carried: str | None
     on_table: dict[str, tuple[float, float, float]]
     label: str
+    tray: int = 0
+    delivered: int = 0
 
 
 @dataclass
@@ -314,6 +394,10 @@ class ExecutionResult:
         Executed time from start to the last object, s.
     missed
         True objects the world model had no anchor for (never planned).
+    dropoffs
+        Every trip to a drop-off (none without a tray).
+    capacity
+        The tray's slots (None: unlimited).
     """
 
     steps: list[StepRecord]
@@ -326,6 +410,8 @@ class ExecutionResult:
     total_time: float
     missed: list[str]
     params: ExecutionParams
+    dropoffs: list[DropoffRecord] = field(default_factory=list)
+    capacity: int | None = None
 
     @property
     def grasped(self) -> list[str]:
@@ -339,15 +425,24 @@ class ExecutionResult:
 
     @property
     def modelled_time(self) -> float:
-        """What the executed motions take at the modelled speeds (drives + picks + looks), s."""
+        """What the executed motions take at the modelled speeds (drives + picks + looks +
+        drop-off trips: drive and unloading), s."""
         return (
             sum(d.planned for d in self.drives)
             + sum(a.expected for a in self.attempts)
             + sum(s.look_time for s in self.steps)
+            + sum(v.planned + v.unload for v in self.dropoffs)
         )
 
+    @property
+    def max_load(self) -> int:
+        """Most slots on the tray at once: the load only grows between trips, so it is the
+        largest unloading (0 without trips)."""
+        return max((v.slots for v in self.dropoffs), default=0)
+
     def to_json(self) -> dict[str, Any]:
-        """A JSON summary: steps, drives, attempts, replans and totals."""
+        """A JSON summary: steps, drives, attempts, replans, drop-off trips and totals (the
+        tray fields only with a tray)."""
 
         def num(x: float) -> float | None:
             return float(x) if np.isfinite(x) else None
@@ -399,6 +494,7 @@ class ExecutionResult:
                     "planned": d.planned,
                     "executed": d.executed,
                     "factor": d.factor,
+                    **({"from_dropoff": d.from_dropoff} if d.from_dropoff is not None else {}),
                 }
                 for d in self.drives
             ],
@@ -431,4 +527,9 @@ class ExecutionResult:
                 for r in self.replans
             ],
             "log": [[t, msg] for t, msg in self.log],
+            **(
+                {"capacity": self.capacity, "dropoffs": [v.to_json() for v in self.dropoffs]}
+                if self.capacity is not None or self.dropoffs
+                else {}
+            ),
         }

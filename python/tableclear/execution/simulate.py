@@ -19,6 +19,10 @@ only estimated):
    lifts, opens, returns home, the object may have been nudged (``slip_sigma``), and the
    robot looks again (step 2) and retries, up to ``max_attempts``; then it gives up on the
    object and replans the rest.
+5. **Unload** (with a tray, :mod:`~tableclear.execution.tray`): after the grasps the plan
+   in force says, drive to its drop-off, unload (``unload_time``) and drive on; after the
+   last object, deliver what is on the tray. A replan plans from the tray's load. Should
+   the next object not fit (exact replans leave this unused), unload first at the nearest.
 
 Every motion runs with a random *speed factor* (time scaling, see
 :mod:`~tableclear.execution.motion`) drawn per drive and per pick from
@@ -38,16 +42,16 @@ from tableclear.costs.grasp import GraspTimer
 from tableclear.costs.navigation import NavWorld
 from tableclear.costs.problem import CostModel
 from tableclear.execution.contacts import MODES, ContactChecker, pick_legs
-from tableclear.execution.motion import ArmLeg, BaseDrive, arm_leg, planned_drive
+from tableclear.execution.motion import ArmLeg, BaseDrive, arm_leg
 from tableclear.execution.records import (
     TIME_TOL,
     AttemptRecord,
     Contact,
     DriveRecord,
+    DropoffRecord,
     ExecutionParams,
     ExecutionResult,
     ReplanRecord,
-    Sample,
     StepRecord,
 )
 from tableclear.execution.replan import (
@@ -59,13 +63,13 @@ from tableclear.execution.replan import (
     refine_actions,
     refined_world,
     remaining_problem,
-    sequence_cost,
 )
+from tableclear.execution.timeline import Motion, Timeline
+from tableclear.execution.tray import NavGraph, Tray
 from tableclear.execution.views import explore_scene
 from tableclear.geometry import FloatArray, planar_matrix, quat_to_matrix, wrap_angle, yaw_of_matrix
 from tableclear.pipeline import ScenePlan
 from tableclear.planning import Plan, solve
-from tableclear.robot.kinematics import ArmKinematics
 from tableclear.scene.library import ObjectLibrary, default_library
 from tableclear.scene.schema import Scene
 
@@ -104,7 +108,9 @@ class _Executor:
         self.robot = self.costs.robot
         self.world = NavWorld.of(sp.scene, self.robot)
         self.timer = GraspTimer.of(self.robot)
-        self.kin = ArmKinematics.of(self.robot)
+        self.graph = NavGraph.of(self.costs)
+        self.tray = Tray.of(self.costs)
+        self.at_drop: int | None = None  # the drop-off the robot stands at
         ss = np.random.SeedSequence(params.seed)
         r_speed, r_wrist, r_fail, r_slip = (np.random.default_rng(s) for s in ss.spawn(4))
         self.r_speed, self.r_wrist, self.r_fail, self.r_slip = r_speed, r_wrist, r_fail, r_slip
@@ -119,7 +125,7 @@ class _Executor:
         }
         self.true_class = {o.id: o.class_name for o in truth.objects}
         self.true_rot = {o.id: o.T_world_object[:3, :3] for o in truth.objects}
-        self.contact_checker = ContactChecker(self.robot, truth.table, self.lib)
+        self.contact_checker = ContactChecker(self.robot, truth.tables, self.lib)
         self.checker = checker_of(self.costs) if geometry_aware(self.costs) else None
         # What the world model believes: problem objects off the table, refined poses.
         self.gone: set[int] = set()
@@ -133,9 +139,9 @@ class _Executor:
         self.drives: list[DriveRecord] = []
         self.attempts: list[AttemptRecord] = []
         self.replans: list[ReplanRecord] = []
+        self.visits: list[DropoffRecord] = []
         self.log: list[tuple[float, str]] = []
-        self.timeline: list[Sample] = []
-        self._next_sample = 0.0
+        self.timeline = Timeline(self.robot, params.sample_dt)
 
     # -- helpers ---------------------------------------------------------------------------
     def _id(self, n: int) -> str:
@@ -150,59 +156,13 @@ class _Executor:
     def _say(self, msg: str) -> None:
         self.log.append((self.clock, msg))
 
-    def _tcp_xy(self, pose: FloatArray, q: FloatArray) -> FloatArray:
-        T_arm_flange = self.kin.fk(np.atleast_2d(q))
-        T_world_base = planar_matrix(pose[..., 0], pose[..., 1], pose[..., 2]).reshape(-1, 4, 4)
-        T_world_tcp = T_world_base @ self.robot.T_base_arm @ T_arm_flange @ self.robot.T_flange_tcp
-        out: FloatArray = T_world_tcp[:, :2, 3]
-        return out
-
-    def _record(self, t0: float, t1: float, poses: Any, qs: Any, label: str) -> None:
-        """Samples on the global grid of ``sample_dt`` within [t0, t1)."""
-        dt = self.p.sample_dt
-        ts = []
-        while self._next_sample < t1 - 1e-12:
-            ts.append(self._next_sample)
-            self._next_sample += dt
-        if not ts:
-            return
-        tt = np.array(ts) - t0
-        base = poses(tt)
-        q = qs(tt)
-        tcp = self._tcp_xy(base, q)
-        on_table = {
-            k: (float(v[0]), float(v[1]), float(v[3]))
-            for k, v in self.true_pose.items()
-            if k != self.carried
-        }
-        for i, t in enumerate(ts):
-            self.timeline.append(
-                Sample(
-                    float(t),
-                    (float(base[i, 0]), float(base[i, 1]), float(base[i, 2])),
-                    (float(tcp[i, 0]), float(tcp[i, 1])),
-                    self.carried,
-                    on_table,
-                    label,
-                )
-            )
+    def _record(self, t0: float, t1: float, poses: Motion, qs: Motion, label: str) -> None:
+        tray = (self.tray.load, self.tray.delivered)
+        self.timeline.record(t0, t1, poses, qs, label, self.carried, self.true_pose, tray)
 
     def _snapshot(self, label: str) -> None:
-        """One sample of the current state at the current time (start and end)."""
-        pose, q = self.pose.copy(), self.q.copy()
-        tcp = self._tcp_xy(pose[None, :], q)[0]
-        on_table = {k: (float(v[0]), float(v[1]), float(v[3])) for k, v in self.true_pose.items()}
-        self.timeline.append(
-            Sample(
-                self.clock,
-                (float(pose[0]), float(pose[1]), float(pose[2])),
-                (float(tcp[0]), float(tcp[1])),
-                None,
-                on_table,
-                label,
-            )
-        )
-        self._next_sample = max(self._next_sample, self.clock + self.p.sample_dt)
+        tray = (self.tray.load, self.tray.delivered)
+        self.timeline.snapshot(self.clock, self.pose, self.q, label, self.true_pose, tray)
 
     def _hold(self, duration: float, label: str) -> None:
         pose, q = self.pose.copy(), self.q.copy()
@@ -230,13 +190,11 @@ class _Executor:
             self.q = np.asarray(leg.q1)
         return self.clock - start
 
-    def _drive(self, target: int) -> DriveRecord:
-        c = self.costs
-        drive: BaseDrive
-        drive, via = planned_drive(
-            self.world, c.bases, c.nav, c.start_nav, self.at, self.pose, target
-        )
-        planned = float(c.start_nav[target] if self.at is None else c.nav[self.at, target])
+    def _go(self, target: int, label: str) -> tuple[BaseDrive, list[int], float, float]:
+        """Drive to node ``target`` of :attr:`graph`: (drive, nodes passed, planned, factor)."""
+        origin = self.graph.node(self.at, self.at_drop)
+        drive, via = self.graph.drive(self.world, origin, self.pose, target)
+        planned = self.graph.time(origin, target)
         f = self._factor()
         t0 = self.clock
         self.clock += drive.duration / f
@@ -246,18 +204,37 @@ class _Executor:
             self.clock,
             lambda t: drive.poses(t, f),
             lambda t: np.tile(q, (len(t), 1)),
-            "drive",
+            label,
         )
-        rec = DriveRecord(t0, self.at, target, via, planned, drive.duration / f, f, drive.path)
         if abs(drive.duration - planned) > TIME_TOL:
             self._say(
                 f"note: the drive's modelled time {drive.duration:.3f} s differs from the "
                 f"navigation matrix's {planned:.3f} s"
             )
+        self.pose = self.graph.poses[target].copy()
+        return drive, via, planned, f
+
+    def _drive(self, target: int) -> DriveRecord:
+        t0, origin, drop = self.clock, self.at, self.at_drop
+        drive, via, planned, f = self._go(target, "drive")
+        frm = None if drop is None else self.costs.dropoffs[drop].id
+        rec = DriveRecord(t0, origin, target, via, planned, drive.duration / f, f, drive.path, frm)
         self.drives.append(rec)
-        self.at = target
-        self.pose = c.bases[target].copy()
+        self.at, self.at_drop = target, None
         return rec
+
+    def _trip(self, d: int, why: str) -> None:
+        """Drive to drop-off ``d``, unload, and stand there."""
+        t0, origin = self.clock, self.at
+        drive, via, planned, f = self._go(self.graph.num_bases + d, "to drop-off")
+        self.at, self.at_drop = None, d
+        dc = self.costs.dropoffs[d]
+        self._hold(float(dc.unload_time), "unload")
+        slots, objs = self.tray.unload()
+        v = DropoffRecord(t0, d, dc.id, origin, planned, drive.duration / f, f,
+                          float(dc.unload_time), slots, tuple(objs), why, via, drive.path)  # fmt: skip
+        self.visits.append(v)
+        self._say(v.describe())
 
     def _look(self, n: int, step: StepRecord) -> tuple[str | None, FloatArray | None]:
         """Wrist-camera estimate of object n by next-best views (:mod:`.views`): (true class,
@@ -352,10 +329,11 @@ class _Executor:
         if not actions:
             return []
         if solved is None:
-            sub = remaining_problem(self.costs, actions, self.at, self.gone)
+            sub = remaining_problem(self.costs, actions, self.at, self.gone, self.tray.load, self.at_drop)  # fmt: skip
             solved = (sub, solve(sub.problem, method="dp"))
         sub, plan = solved
         seq = sub.decode(plan)
+        self.tray.follow(seq, sub.visits(plan))
         self.replans.append(
             ReplanRecord(
                 self.clock,
@@ -429,6 +407,7 @@ class _Executor:
             sel = np.flatnonzero(c.action_object == n)
             slot_of.update({int(g): s for s, g in enumerate(sel)})
         queue = [(st.object, slot_of[st.action]) for st in self.sp.plan.sequence]
+        self.tray.follow(queue, [(v.after, v.dropoff) for v in self.sp.plan.dropoffs])
         steps = self.steps
         for n in range(len(c.object_rows)):
             o = c.scene.objects[c.object_rows[n]]
@@ -445,6 +424,9 @@ class _Executor:
             guard += 1
             if guard > 100 * (len(c.object_rows) + 1):
                 raise RuntimeError("execution did not terminate (replanning loop)")
+            if self.tray.first is not None:
+                self._trip(self.tray.first, "planned")
+                continue
             n, s = queue[0]
             a = actions[n]
             k = int(a.base[s])
@@ -482,22 +464,23 @@ class _Executor:
                     f"{len(new)} actions (were {len(a)})"
                     + (f", {new.dropped} off the plan's base poses left out" if new.dropped else "")
                 )
-                if len(new) == 0:
-                    self._leave(actions, n, "unreachable", "no action at the refined pose")
+                if len(new) == 0 or not self.tray.holds(new.load):
+                    why = "no action at the refined pose" if len(new) else "too big for the tray"
+                    self._leave(actions, n, "unreachable", why)
                     queue = self._replan(actions, "unreachable", n, float("inf"))
                     continue
                 actions[n] = new
                 here = new.at_base(k, self.gone)
                 rest = queue[1:]
                 before = (
-                    float(new.time[here]) + sequence_cost(c, actions, rest, k, self.gone | {n})
+                    self.tray.rest_cost(c, actions, (n, here), rest, self.gone)
                     if here is not None
                     else float("inf")
                 )
                 if not np.isfinite(before):
                     queue = self._replan(actions, "invalid", n, before)
                     continue
-                sub = remaining_problem(c, actions, self.at, self.gone)
+                sub = remaining_problem(c, actions, self.at, self.gone, self.tray.load)
                 best = solve(sub.problem, method="dp")
                 if best.cost < before - p.replan_threshold:
                     queue = self._replan(actions, "cheaper", n, before, (sub, best))
@@ -505,6 +488,10 @@ class _Executor:
                 assert here is not None
                 queue[0] = (n, here)
                 s, a = here, new
+            if not self.tray.fits(a.load):  # a safety net: exact replans plan the trips
+                self._say(f"{st.object_id} does not fit on the tray: unloading first")
+                self._trip(self.tray.nearest(self.graph, self.at, k), "tray full")
+                continue
             # Pick.
             f = self._factor()
             ok = bool(self.r_fail.random() >= p.grasp_failure_prob)
@@ -520,6 +507,7 @@ class _Executor:
                 self.carried = None
                 if tid is not None:
                     self.true_pose.pop(tid, None)
+                self.tray.put(n, a.load, st.object_id)
             else:
                 spent = self._arm(legs, "pick")
             tries[n] = tries.get(n, 0) + 1
@@ -568,6 +556,10 @@ class _Executor:
                 order.append(n)
                 actions.pop(n)
                 queue = self._replan(actions, "grasp failed", n, float("inf"))
+        if self.tray.load and c.dropoffs:
+            node = self.graph.node(self.at, self.at_drop)
+            drop = self.tray.first
+            self._trip(self.tray.nearest(self.graph, node, None) if drop is None else drop, "final")
         self._snapshot("done")
         for n in range(len(c.object_rows)):
             if n not in order:
@@ -580,11 +572,13 @@ class _Executor:
             attempts=self.attempts,
             replans=self.replans,
             log=self.log,
-            timeline=self.timeline,
+            timeline=self.timeline.samples,
             planned_cost=self.sp.plan.cost,
             total_time=self.clock,
             missed=missed,
             params=p,
+            dropoffs=self.visits,
+            capacity=c.capacity,
         )
 
 

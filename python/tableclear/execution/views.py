@@ -400,6 +400,6 @@ def explore_scene(
         params,
         rng,
         library,
-        believed.table,
+        believed.table_of(objs[target]),
         gate_xy,
     )
