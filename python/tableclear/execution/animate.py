@@ -45,9 +45,13 @@ def render_gif(
 ) -> Path:
     """Write a top-down GIF of the execution.
 
-    The table and walls, the planned path (faint), the base footprint with its heading, the
+    The tables, obstacles and walls, the drop-offs (a marker with the id and the base's
+    footprint there), the driven paths (faint), the base footprint with its heading, the
     gripper (a dot), the true objects (grey outlines of the world model's estimates under
-    them), the object in the gripper, and the clock with the number of objects on the tray.
+    them), the object in the gripper, and the clock with the tray: ``on tray k/n`` objects
+    for an unlimited tray without drop-offs, else the slots taken and the objects delivered
+    (``tray 3/4 · delivered 5/12``). The view frames the room the robot uses: the tables,
+    the drives and the drop-offs.
 
     Parameters
     ----------
@@ -75,16 +79,25 @@ def render_gif(
     robot = sp.costs.robot
     fig, ax = plt.subplots(figsize=(6.4, 5.0), dpi=dpi)
     scene = sp.scene
-    tx, ty = scene.table.polygon().exterior.xy
-    ax.fill(tx, ty, color="#d9c7a3", ec="#8a6d3b", lw=1.2, zorder=1)
+    for table in scene.tables:
+        tx, ty = table.polygon().exterior.xy
+        ax.fill(tx, ty, color="#d9c7a3", ec="#8a6d3b", lw=1.2, zorder=1)
     if scene.room is not None and scene.room.bounds is not None:
         bx, by = zip(*[*scene.room.bounds, scene.room.bounds[0]], strict=True)
         ax.plot(bx, by, color="#555555", lw=1.0, zorder=0)
     for obs in scene.obstacles:
         ax.fill(*obs.shape().exterior.xy, color="#999999", ec="#555555", zorder=1)
-    for d in result.drives:
-        xs, ys = zip(*d.path, strict=True)
-        ax.plot(xs, ys, "-", color="#d62728", lw=0.8, alpha=0.35, zorder=2)
+    paths = [d.path for d in result.drives] + [v.path for v in result.dropoffs]
+    for line in paths:
+        if line:
+            xs, ys = zip(*line, strict=True)
+            ax.plot(xs, ys, "-", color="#d62728", lw=0.8, alpha=0.35, zorder=2)
+    drop_rings = [np.asarray(robot.base.footprint_polygon(*d.pose).exterior.coords) for d in scene.dropoffs]  # fmt: skip
+    for d, ring in zip(scene.dropoffs, drop_rings, strict=True):
+        ax.fill(ring[:, 0], ring[:, 1], fc="none", ec="#7b3294", ls=":", lw=0.8, zorder=2)
+        ax.plot([d.pose[0]], [d.pose[1]], "s", color="#7b3294", ms=6, zorder=2)
+        ax.annotate(d.id, (d.pose[0], d.pose[1]), xytext=(4, 4), textcoords="offset points",
+                    fontsize=7, color="#7b3294", zorder=7)  # fmt: skip
     for o in scene.objects:
         yaw = 2 * float(np.arctan2(o.orientation[2], o.orientation[3]))
         ring = _outline(lib, o.class_name, o.position[0], o.position[1], yaw)
@@ -105,9 +118,10 @@ def render_gif(
     (tcp,) = ax.plot([], [], "o", color="#ff7f0e", ms=5, zorder=6)
     text = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", fontsize=9, zorder=7)
     ax.set_aspect("equal")
-    # Frame what happens: the table, the drives and the base's footprints, plus a margin.
-    pts = [np.asarray(scene.table.polygon().exterior.coords)]
-    pts += [np.asarray(d.path) for d in result.drives if d.path]
+    # Frame what happens: the tables, the drives, the drop-offs and the base's footprints,
+    # plus a margin.
+    pts = [np.asarray(t.polygon().exterior.coords) for t in scene.tables]
+    pts += [np.asarray(line) for line in paths if line] + drop_rings
     pts += [
         np.asarray(robot.base.footprint_polygon(*s.base).exterior.coords)
         for s in result.timeline[:: max(1, len(result.timeline) // 50)]
@@ -120,6 +134,8 @@ def render_gif(
     ax.set_yticks([])
     fig.tight_layout()
     n_total = len(truth.objects)
+    cap = result.capacity
+    tray_shown = cap is not None or bool(result.dropoffs) or bool(scene.dropoffs)
     images: list[Any] = []
     for s in _frames(result.timeline, frames):
         x, y, yaw = s.base
@@ -136,8 +152,12 @@ def render_gif(
                 patch.set_visible(True)
             else:
                 patch.set_visible(False)
-        on_tray = n_total - len(s.on_table) - (s.carried is not None)
-        text.set_text(f"t = {s.t:5.1f} s   {s.label}   on tray: {on_tray}/{n_total}")
+        if tray_shown:
+            slots = f"{s.tray}/{cap}" if cap is not None else f"{s.tray}"
+            tray = f"tray {slots} · delivered {s.delivered}/{n_total}"
+        else:
+            tray = f"on tray: {n_total - len(s.on_table) - (s.carried is not None)}/{n_total}"
+        text.set_text(f"t = {s.t:5.1f} s   {s.label}   {tray}")
         canvas.draw()
         rgba = np.asarray(canvas.buffer_rgba())
         img = Image.fromarray(rgba[..., :3].copy()).quantize(colors=32, dither=Image.Dither.NONE)
