@@ -4,7 +4,9 @@
 :mod:`~tableclear.execution.replan` (an object's actions and blockers at a refined pose, the
 remaining problem from the current base), :mod:`~tableclear.execution.contacts` (the executed
 legs against the true scene), :mod:`~tableclear.execution.records` (parameters and records),
-:mod:`~tableclear.execution.simulate` (the executor) and
+:mod:`~tableclear.execution.tray` (the tray's load and the drop-off trips),
+:mod:`~tableclear.execution.timeline` (the sampled states), :mod:`~tableclear.execution.simulate`
+(the executor) and
 :mod:`~tableclear.execution.animate` (top-down GIF of an execution).
 """
 
@@ -22,6 +24,7 @@ from tableclear.execution.records import (
     AttemptRecord,
     Contact,
     DriveRecord,
+    DropoffRecord,
     ExecutionParams,
     ExecutionResult,
     ReplanRecord,
@@ -37,6 +40,7 @@ from tableclear.execution.replan import (
     sequence_cost,
 )
 from tableclear.execution.simulate import execute, match_truth
+from tableclear.execution.tray import NavGraph, Tray
 
 __all__ = [
     "ArmLeg",
@@ -45,15 +49,18 @@ __all__ = [
     "Contact",
     "ContactChecker",
     "DriveRecord",
+    "DropoffRecord",
     "ExecutedLeg",
     "ExecutionParams",
     "ExecutionResult",
+    "NavGraph",
     "ObjectActions",
     "Primitive",
     "RemainingProblem",
     "ReplanRecord",
     "Sample",
     "StepRecord",
+    "Tray",
     "actions_from_costs",
     "arm_leg",
     "base_drive",
