@@ -343,3 +343,25 @@ def test_the_animation_of_a_room(
     loads = [s.tray for s in nominal.timeline]
     assert max(loads) == CAPACITY and loads[-1] == 0
     assert any(a > b for a, b in itertools.pairwise(loads))
+
+
+def test_remaining_problem_from_a_drop_off(canteen: tuple[Scene, ScenePlan]) -> None:
+    """Standing at a drop-off (empty tray): the problem starts with its from_nav row, and the
+    plan's decoded cost from there is the solvers'."""
+    _, sp = canteen
+    c = sp.costs
+    seq = [s.object for s in sp.plan.sequence]
+    objects = seq[3:7]
+    actions = _small_case(sp, objects, 2)
+    gone = set(seq) - set(objects)
+    sub = remaining_problem(c, actions, None, gone, 0, at_dropoff=0)
+    assert sub.virtual is None and sub.at_dropoff == 0
+    np.testing.assert_array_equal(sub.problem.start_nav, c.dropoffs[0].from_nav[sub.bases])
+    dp = solve(sub.problem, method="dp")
+    assert dp.cost == pytest.approx(solve(sub.problem, method="brute").cost, abs=1e-9)
+    cost = sequence_cost(c, actions, sub.decode(dp), None, gone, sub.visits(dp), 0, 0)
+    assert cost == pytest.approx(dp.cost, abs=1e-9)
+    with pytest.raises(ValueError, match="tray is empty"):
+        remaining_problem(c, actions, None, gone, 1, at_dropoff=0)
+    with pytest.raises(ValueError, match="outside"):
+        remaining_problem(c, actions, 0, gone, CAPACITY + 1)
