@@ -116,7 +116,8 @@ def render_gif(
     canvas: Any = fig.canvas
     (heading,) = ax.plot([], [], "-", color="#1a5e1a", lw=2, zorder=5)
     (tcp,) = ax.plot([], [], "o", color="#ff7f0e", ms=5, zorder=6)
-    text = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", fontsize=9, zorder=7)
+    text = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", fontsize=9, zorder=9,
+                   bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1.5})  # fmt: skip
     ax.set_aspect("equal")
     # Frame what happens: the tables, the drives, the drop-offs and the base's footprints,
     # plus a margin.
