@@ -184,7 +184,7 @@ def plot_world_model(
     fig, (room_ax, ax) = plt.subplots(
         1, 2, figsize=(11, 5), dpi=100, gridspec_kw={"width_ratios": [1, 1.7]}
     )
-    # Left: the room with the cameras; right: the table close up.
+    # Left: the room with the cameras; right: the table (or tables) close up.
     for a in (room_ax, ax):
         draw_scene(a, truth, color="#4a6fa5", alpha=0.8)
         a.set_aspect("equal")
@@ -209,7 +209,9 @@ def plot_world_model(
             color="#8b0000",
             zorder=5,
         )
-    minx, miny, maxx, maxy = truth.table.polygon().bounds
+    # The tables close up (all of them in a room).
+    corners = np.vstack([np.asarray(t.polygon().exterior.coords) for t in truth.tables])
+    (minx, miny), (maxx, maxy) = corners.min(axis=0), corners.max(axis=0)
     ax.set_xlim(minx - 0.1, maxx + 0.1)
     ax.set_ylim(miny - 0.1, maxy + 0.2)
     ax.plot([], [], "s", color="#4a6fa5", label="ground truth")

@@ -93,13 +93,16 @@ def test_report_numbers_are_consistent(demo: tuple[subprocess.CompletedProcess[s
     )
     for s in ex["steps"]:
         assert len(s["view_log"]) == s["views"]
+    trips = ex.get("dropoffs", [])
     total = sum(d["executed"] for d in ex["drives"]) + sum(a["executed"] for a in ex["attempts"])
+    total += sum(d["executed"] + d["unload"] for d in trips)
     assert ex["total_time"] == pytest.approx(total + looks, abs=1e-6)
     assert abs(ex["total_time"] - ex["modelled_time"]) <= rel * ex["modelled_time"] + 1e-6
     # Without replans or failures the modelled time is the plan's plus the wrist looks.
     if not ex["replans"] and all(a["success"] for a in ex["attempts"]):
         picks = sum(a["expected"] for a in ex["attempts"])
         navs = sum(d["planned"] for d in ex["drives"])
+        navs += sum(d["planned"] + d["unload"] for d in trips)
         assert navs + picks == pytest.approx(ex["planned_cost"], abs=0.5)
 
 
@@ -180,3 +183,31 @@ def test_demo_clutter_runs_a_dense_table_without_contacts(tmp_path: Path) -> Non
     assert len(rep["ground_truth"]["objects"]) == 12
     assert rep["contacts"] == {"count": 0, "touched": []}
     assert rep["execution"]["num_contacts"] == 0 and rep["execution"]["contacts"] == []
+
+
+def test_demo_in_a_canteen_delivers_everything_within_the_tray(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    proc = subprocess.run(
+        [sys.executable, "-c", "from tableclear.cli import main; main()", "demo", "--scene",
+         "canteen", "--grasp-failure-prob", "0", "--out", str(out)],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    text = " ".join(proc.stdout.split())
+    assert "canteen_scene(0, 3, 9)" in text and "6 cameras" in text
+    assert "drop-off trips" in text
+    rep: dict[str, Any] = json.loads((out / "report.json").read_text())
+    ex = rep["execution"]
+    capacity = ex["capacity"]
+    assert capacity == 4  # the robot file's tray
+    trips = ex["dropoffs"]
+    assert trips and sum(d["slots"] for d in trips) == sum(
+        1 + (s["class"] == "024_bowl") for s in ex["steps"] if s["outcome"] == "grasped"
+    )
+    assert all(d["slots"] <= capacity for d in trips)
+    # The plan's visits are in the plan JSON, and the execution ends at a drop-off.
+    assert rep["plan"]["visits"] and rep["plan"]["sequence"][-1]["kind"] == "dropoff"
+    last_grasp = max(a["start"] + a["executed"] for a in ex["attempts"])
+    assert max(d["start"] for d in trips) >= last_grasp - 1e-9
+    with Image.open(out / "execution.gif") as gif:
+        assert gif.n_frames > 10

@@ -305,9 +305,12 @@ def demo_cmd(
     picks = sum(a.executed for a in res.attempts if a.success)
     failed = sum(a.executed for a in res.attempts if not a.success)
     looks = sum(s.look_time for s in res.steps)
+    trips = sum(d.executed + d.unload for d in res.dropoffs)
     console.print(
         f"executed = drives {drives:.2f} + picks {picks:.2f} + failed attempts {failed:.2f} + "
-        f"wrist-camera looks {looks:.2f} s",
+        f"wrist-camera looks {looks:.2f}"
+        + (f" + drop-off trips {trips:.2f} ({len(res.dropoffs)} visits)" if res.dropoffs else "")
+        + " s",
         highlight=False,
     )
     n_views = sum(s.views for s in res.steps)
