@@ -413,6 +413,27 @@ def bootstrap_saving(
     return saving_pct(ours, base), float(lo), float(hi)
 
 
+def dp_savings(
+    dp: np.ndarray[Any, Any],
+    baselines: dict[str, np.ndarray[Any, Any]],
+    seed: int,
+    n_boot: int = N_BOOTSTRAP,
+) -> dict[str, dict[str, Any]]:
+    """DP's saving against each baseline (costs per scene, in scene order): the saving of
+    the means with its paired bootstrap interval, per-scene statistics and counts."""
+    out: dict[str, dict[str, Any]] = {}
+    for i, (b, base) in enumerate(baselines.items()):
+        est, lo, hi = bootstrap_saving(dp, base, seed=seed * 1000 + i, n_boot=n_boot)
+        out[b] = {
+            "saving_pct": est,
+            "ci95": [lo, hi],
+            "per_scene_pct": describe((100.0 * (1.0 - dp / base)).tolist()),
+            "scenes_strictly_better": int(np.sum(dp < base * (1 - 1e-9))),
+            "scenes_equal": int(np.sum(np.isclose(dp, base, rtol=1e-9, atol=1e-9))),
+        }
+    return out
+
+
 def summarize(report: PaperReport, n_boot: int = N_BOOTSTRAP) -> dict[str, Any]:
     """The content of ``summary.json``: statistics per method and DP's savings."""
     dp = report.costs("dp")
@@ -427,19 +448,9 @@ def summarize(report: PaperReport, n_boot: int = N_BOOTSTRAP) -> dict[str, Any]:
             "plan_time_s": describe(r.plan_time_s for r in rows),
             "colliding_steps": sum(r.colliding_steps for r in rows),
         }
-    savings: dict[str, Any] = {}
-    for i, b in enumerate(BASELINES):
-        base = report.costs(b)
-        est, lo, hi = bootstrap_saving(dp, base, seed=report.seed * 1000 + i, n_boot=n_boot)
-        per_scene = 100.0 * (1.0 - dp / base)
-        savings[b] = {
-            "saving_pct": est,
-            "ci95": [lo, hi],
-            "paper_saving_pct": PAPER_SAVING_PCT[b],
-            "per_scene_pct": describe(per_scene.tolist()),
-            "scenes_strictly_better": int(np.sum(dp < base * (1 - 1e-9))),
-            "scenes_equal": int(np.sum(np.isclose(dp, base, rtol=1e-9, atol=1e-9))),
-        }
+    savings = dp_savings(dp, {b: report.costs(b) for b in BASELINES}, report.seed, n_boot)
+    for b in BASELINES:
+        savings[b]["paper_saving_pct"] = PAPER_SAVING_PCT[b]
     objects = sum(s.objects for s in report.scenes)
     reachable = sum(s.reachable for s in report.scenes)
     return {
@@ -511,26 +522,34 @@ def csv_text(rows: list[dict[str, Any]], columns: Sequence[str]) -> str:
     return buf.getvalue()
 
 
+METHOD_LABELS = {"dp": "DP (ours)", "heuristic": "heuristic", "naive": "naive"}
+METHOD_COLORS = {"dp": "#4a90d9", "heuristic": "#f5a623", "naive": "#d0021b"}
+
+
+def cost_boxplot(ax: Any, costs: dict[str, np.ndarray[Any, Any]]) -> None:
+    """Box plots of the execution cost per method on ``ax``, means as green triangles."""
+    box = ax.boxplot(
+        list(costs.values()),
+        tick_labels=[METHOD_LABELS.get(m, m) for m in costs],
+        showmeans=True,
+        patch_artist=True,
+        meanprops={"marker": "^", "markerfacecolor": "#2ca02c", "markeredgecolor": "#1a5e1a"},
+        medianprops={"color": "k"},
+    )
+    for patch, m in zip(box["boxes"], costs, strict=True):
+        patch.set_facecolor(METHOD_COLORS.get(m, "#999999"))
+        patch.set_alpha(0.6)
+    ax.set_ylabel("execution cost (s)")
+    ax.grid(axis="y", alpha=0.3)
+
+
 def plot_fig6(report: PaperReport, path: str | Path) -> Path:
     """Box plots of the execution cost per method, means as green triangles (Fig. 6)."""
     from tableclear.plots import _pyplot, save_figure
 
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6, 4.5), dpi=100)
-    labels = {"dp": "DP (ours)", "heuristic": "heuristic", "naive": "naive"}
-    data = [report.costs(m) for m in METHODS]
-    box = ax.boxplot(
-        data,
-        tick_labels=[labels[m] for m in METHODS],
-        showmeans=True,
-        patch_artist=True,
-        meanprops={"marker": "^", "markerfacecolor": "#2ca02c", "markeredgecolor": "#1a5e1a"},
-        medianprops={"color": "k"},
-    )
-    for patch, color in zip(box["boxes"], ("#4a90d9", "#f5a623", "#d0021b"), strict=True):
-        patch.set_facecolor(color)
-        patch.set_alpha(0.6)
-    ax.set_ylabel("execution cost (s)")
+    cost_boxplot(ax, {m: report.costs(m) for m in METHODS})
     ax.set_title(
         f"{report.n_scenes} scenes × {report.n_objects} objects, "
         f"λ = {report.lam:g} m, φ = {report.phi_deg:g}°"
@@ -543,45 +562,58 @@ def write_outputs(
     report: PaperReport, out: str | Path, n_boot: int = N_BOOTSTRAP
 ) -> dict[str, Any]:
     """Write ``results.csv``, ``summary.json`` and ``fig6.png`` to ``out``; the summary."""
-    d = Path(out)
-    atomic_write_text(d / "results.csv", csv_text(results_rows(report), CSV_COLUMNS))
     summary = summarize(report, n_boot)
-    atomic_write_text(d / "summary.json", json.dumps(summary, indent=2) + "\n")
-    plot_fig6(report, d / "fig6.png")
+    write_bench_files(out, results_rows(report), CSV_COLUMNS, summary)
+    plot_fig6(report, Path(out) / "fig6.png")
     return summary
+
+
+def write_bench_files(
+    out: str | Path, rows: list[dict[str, Any]], columns: Sequence[str], summary: dict[str, Any]
+) -> None:
+    """A bench's ``results.csv`` (``rows`` under ``columns``) and ``summary.json``, each
+    written atomically to the directory ``out``."""
+    d = Path(out)
+    atomic_write_text(d / "results.csv", csv_text(rows, columns))
+    atomic_write_text(d / "summary.json", json.dumps(summary, indent=2) + "\n")
 
 
 def summary_table(summary: dict[str, Any]) -> Any:
     """A rich table of the summary: per method cost statistics and DP's saving."""
-    from rich import box
-    from rich.table import Table
-
     cfg = summary["config"]
-    t = Table(
-        title=f"Execution cost (s), {cfg['scenes']} scenes, λ = {cfg['lambda']:g} m, "
-        f"φ = {cfg['phi_deg']:g}°",
-        caption="paper (Fig. 6): DP 33 % below the heuristic, 40 % below naive",
-        box=box.SIMPLE_HEAD,
-        pad_edge=False,
-    )
     # Narrow enough for an 80-column terminal: one decimal, short headers.
-    cols = ("method", "mean", "median", "Q1", "Q3", "nav", "grasp", "DP saves", "95% CI")
-    for col in cols:
-        t.add_column(col, justify="left" if col == "method" else "right", no_wrap=True)
+    t = results_table(
+        f"Execution cost (s), {cfg['scenes']} scenes, λ = {cfg['lambda']:g} m, "
+        f"φ = {cfg['phi_deg']:g}°",
+        ("method", "mean", "median", "Q1", "Q3", "nav", "grasp", "DP saves", "95% CI"),
+        caption="paper (Fig. 6): DP 33 % below the heuristic, 40 % below naive",
+    )
     for m in METHODS:
         c = summary["methods"][m]
-        sav = ["-", "-"]
-        if m in summary["dp_saving"]:
-            s = summary["dp_saving"][m]
-            sav = [
-                f"{s['saving_pct']:.1f}%",
-                f"{s['ci95'][0]:.1f}-{s['ci95'][1]:.1f}",
-            ]
         t.add_row(
             m,
             *(f"{c['cost'][k]:.1f}" for k in ("mean", "median", "q1", "q3")),
             f"{c['nav']['mean']:.1f}",
             f"{c['grasp']['mean']:.1f}",
-            *sav,
+            *saving_cells(summary, m),
         )
     return t
+
+
+def results_table(title: str, columns: Sequence[str], caption: str | None = None) -> Any:
+    """An empty rich table in the benches' style: the first column left, the rest right."""
+    from rich import box
+    from rich.table import Table
+
+    t = Table(title=title, caption=caption, box=box.SIMPLE_HEAD, pad_edge=False)
+    for i, col in enumerate(columns):
+        t.add_column(col, justify="left" if i == 0 else "right", no_wrap=True)
+    return t
+
+
+def saving_cells(summary: dict[str, Any], method: str) -> list[str]:
+    """DP's saving against ``method`` and its 95 % interval, as two table cells."""
+    if method not in summary["dp_saving"]:
+        return ["-", "-"]
+    s = summary["dp_saving"][method]
+    return [f"{s['saving_pct']:.1f}%", f"{s['ci95'][0]:.1f}-{s['ci95'][1]:.1f}"]

@@ -21,7 +21,6 @@ method), ``summary.json`` (statistics, DP's savings with paired bootstrap interv
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Callable
@@ -32,17 +31,20 @@ from typing import Any
 
 import numpy as np
 
-from tableclear._io import atomic_write_text
 from tableclear.costs.problem import compute_costs, to_problem
 from tableclear.errors import UserInputError
 from tableclear.experiments.naive import DEFAULT_STEP, naive_plan
 from tableclear.experiments.paper import (
+    METHOD_LABELS,
     N_BOOTSTRAP,
-    bootstrap_saving,
-    csv_text,
+    cost_boxplot,
     describe,
+    dp_savings,
+    results_table,
     run_tasks,
+    saving_cells,
     scene_seed,
+    write_bench_files,
 )
 from tableclear.planning import Plan, check_plan, solve
 from tableclear.reachability.cache import NpzCache
@@ -271,16 +273,7 @@ def summarize(report: RoomsReport, n_boot: int = N_BOOTSTRAP) -> dict[str, Any]:
             for key in ("cost", "nav", "grasp", "unload", "visits", "plan_time_s")
         }
         methods[m]["optimal"] = sum(r.optimal for r in rows)
-    savings: dict[str, Any] = {}
-    for i, b in enumerate(BASELINES):
-        base = report.costs(b)
-        est, lo, hi = bootstrap_saving(dp, base, seed=report.seed * 1000 + i, n_boot=n_boot)
-        savings[b] = {
-            "saving_pct": est,
-            "ci95": [lo, hi],
-            "per_scene_pct": describe((100.0 * (1.0 - dp / base)).tolist()),
-            "scenes_strictly_better": int(np.sum(dp < base * (1 - 1e-9))),
-        }
+    savings = dp_savings(dp, {b: report.costs(b) for b in BASELINES}, report.seed, n_boot)
     objects = sum(s.objects for s in report.scenes)
     reachable = sum(s.reachable for s in report.scenes)
     return {
@@ -348,33 +341,19 @@ def plot_rooms(report: RoomsReport, path: str | Path) -> Path:
 
     plt = _pyplot()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 4.5), dpi=100)
-    labels = {"dp": "DP (ours)", "heuristic": "heuristic", "naive": "naive"}
-    colors = ("#4a90d9", "#f5a623", "#d0021b")
-    box = ax.boxplot(
-        [report.costs(m) for m in METHODS],
-        tick_labels=[labels[m] for m in METHODS],
-        showmeans=True,
-        patch_artist=True,
-        meanprops={"marker": "^", "markerfacecolor": "#2ca02c", "markeredgecolor": "#1a5e1a"},
-        medianprops={"color": "k"},
-    )
-    for patch, color in zip(box["boxes"], colors, strict=True):
-        patch.set_facecolor(color)
-        patch.set_alpha(0.6)
+    cost_boxplot(ax, {m: report.costs(m) for m in METHODS})
     cap = "unlimited" if report.capacity is None else f"{report.capacity} slots"
-    ax.set_ylabel("execution cost (s)")
     ax.set_title(
         f"{report.n_scenes} canteens: {report.n_tables} tables, {report.n_objects} objects, "
         f"tray {cap}",
         fontsize=10,
     )
-    ax.grid(axis="y", alpha=0.3)
     bottom = np.zeros(len(METHODS))
     for part, color in (("nav", "#7f8c8d"), ("grasp", "#4a90d9"), ("unload", "#8e44ad")):
         vals = np.array(
             [np.mean([getattr(s.methods[m], part) for s in report.scenes]) for m in METHODS]
         )
-        ax2.bar([labels[m] for m in METHODS], vals, bottom=bottom, color=color, label=part)
+        ax2.bar([METHOD_LABELS[m] for m in METHODS], vals, bottom=bottom, color=color, label=part)
         bottom += vals
     ax2.set_ylabel("mean time (s)")
     ax2.set_title("where the time goes", fontsize=10)
@@ -388,44 +367,28 @@ def write_outputs(
     report: RoomsReport, out: str | Path, n_boot: int = N_BOOTSTRAP
 ) -> dict[str, Any]:
     """Write ``results.csv``, ``summary.json`` and ``rooms.png`` to ``out``; the summary."""
-    d = Path(out)
-    atomic_write_text(d / "results.csv", csv_text(results_rows(report), CSV_COLUMNS))
     summary = summarize(report, n_boot)
-    atomic_write_text(d / "summary.json", json.dumps(summary, indent=2) + "\n")
-    plot_rooms(report, d / "rooms.png")
+    write_bench_files(out, results_rows(report), CSV_COLUMNS, summary)
+    plot_rooms(report, Path(out) / "rooms.png")
     return summary
 
 
 def summary_table(summary: dict[str, Any]) -> Any:
     """A rich table of the summary: per method cost statistics, visits and DP's saving."""
-    from rich import box
-    from rich.table import Table
-
     cfg = summary["config"]
     cap = "unlimited" if cfg["capacity"] is None else cfg["capacity"]
-    t = Table(
-        title=f"Execution cost (s), {cfg['scenes']} canteens × {cfg['tables']} tables × "
+    t = results_table(
+        f"Execution cost (s), {cfg['scenes']} canteens × {cfg['tables']} tables × "
         f"{cfg['objects']} objects, tray {cap}",
-        box=box.SIMPLE_HEAD,
-        pad_edge=False,
+        ("method", "mean", "median", "nav", "grasp", "unload", "visits", "DP saves", "95% CI"),
     )
-    cols = ("method", "mean", "median", "nav", "grasp", "unload", "visits", "DP saves", "95% CI")
-    for col in cols:
-        t.add_column(col, justify="left" if col == "method" else "right", no_wrap=True)
     for m in METHODS:
         c = summary["methods"][m]
-        sav = ["-", "-"]
-        if m in summary["dp_saving"]:
-            s = summary["dp_saving"][m]
-            sav = [f"{s['saving_pct']:.1f}%", f"{s['ci95'][0]:.1f}-{s['ci95'][1]:.1f}"]
         t.add_row(
             m,
             f"{c['cost']['mean']:.1f}",
             f"{c['cost']['median']:.1f}",
-            f"{c['nav']['mean']:.1f}",
-            f"{c['grasp']['mean']:.1f}",
-            f"{c['unload']['mean']:.1f}",
-            f"{c['visits']['mean']:.1f}",
-            *sav,
+            *(f"{c[k]['mean']:.1f}" for k in ("nav", "grasp", "unload", "visits")),
+            *saving_cells(summary, m),
         )
     return t
