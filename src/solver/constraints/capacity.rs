@@ -150,9 +150,9 @@ pub struct Legs {
     pub finish: Vec<f64>,
     /// Drop-off of the final visit (`usize::MAX` without drop-offs).
     pub finish_arg: Vec<usize>,
-    to: Vec<f64>,
-    from: Vec<f64>,
-    unload: Vec<f64>,
+    pub(crate) to: Vec<f64>,
+    pub(crate) from: Vec<f64>,
+    pub(crate) unload: Vec<f64>,
     capacity: Option<u32>,
 }
 

@@ -493,4 +493,134 @@ mod tray {
         assert!(s.stats.timed_out && s.lower_bound <= s.cost);
         check_visits(&p, &s, 11);
     }
+
+    // The exact cost to go from (done, load, base) by a backward DP over every
+    // completion: next object, option, and whether a visit comes first.
+    fn cost_to_go(c: &Compact) -> Vec<f64> {
+        let legs = c.legs.as_ref().unwrap();
+        let (n, k, nb) = (c.n, c.k, legs.buckets as usize);
+        let idx = |s: usize, l: usize, b: usize| (s * (nb + 1) + l) * k + b;
+        let mut g = vec![INF; (1 << n) * (nb + 1) * k];
+        let full = (1usize << n) - 1;
+        for l in 0..=nb {
+            for b in 0..k {
+                g[idx(full, l, b)] = legs.finish[b];
+            }
+        }
+        for s in (0..full).rev() {
+            for l in 0..=nb {
+                for b in 0..k {
+                    let mut best = INF;
+                    for r in (0..n).filter(|&r| s >> r & 1 == 0) {
+                        for (o, &(b2, gr, _)) in c.options[r].iter().enumerate() {
+                            if !c.blockers[r][o].allows_mask(s as u64) {
+                                continue;
+                            }
+                            let w = legs.w(c.loads[r][o]) as usize;
+                            let t = s | 1 << r;
+                            let lead = if s == 0 {
+                                c.start[b2]
+                            } else {
+                                c.nav[b * k + b2]
+                            };
+                            if l + w <= nb {
+                                best = best.min(lead + gr + g[idx(t, (l + w).max(1), b2)]);
+                            }
+                            if s != 0 && legs.d > 0 {
+                                let v = legs.via(b, b2) + gr + g[idx(t, w.max(1), b2)];
+                                best = best.min(v);
+                            }
+                        }
+                    }
+                    g[idx(s, l, b)] = best;
+                }
+            }
+        }
+        g
+    }
+
+    #[test]
+    fn load_bound_never_exceeds_the_cost_to_go() {
+        let (mut checked, mut tight) = (0usize, 0usize);
+        for seed in 0..1200u64 {
+            let n = 1 + (seed % 6) as usize;
+            let p = random_tray_problem(seed, n, 1 + (seed % 4) as usize, seed % 3 == 0);
+            let c = Compact::new(&p);
+            let Some(legs) = &c.legs else { continue };
+            let relaxed = c.relaxed();
+            let bounds = Bounds::new(&relaxed);
+            let lb = super::super::tray::LoadBound::new(&c, legs, &bounds);
+            let g = cost_to_go(&c);
+            let (k, nb) = (c.k, legs.buckets as usize);
+            let mut out = vec![0.0; nb + 1];
+            for s in 0..(1usize << c.n) {
+                let base = bounds.remaining(s as u64);
+                lb.fill(s as u64, base, &mut out);
+                // The current base is one of an object of `s` (the start for s = {}).
+                let bases: Vec<usize> = if s == 0 {
+                    vec![0]
+                } else {
+                    (0..c.n)
+                        .filter(|&m| s >> m & 1 == 1)
+                        .flat_map(|m| c.options[m].iter().map(|o| o.0))
+                        .collect()
+                };
+                // Loads: 0 only before the first grasp; legs.w is 0 when untracked.
+                let loads = if s == 0 { 0..=0 } else { 1..=nb };
+                for l in loads {
+                    for &b in &bases {
+                        let exact = g[(s * (nb + 1) + l) * k + b];
+                        let tol = 1e-9 * exact.abs().max(1.0);
+                        assert!(
+                            out[l] <= exact + tol,
+                            "seed {seed}: set {s:b} load {l} base {b}: bound {} > {exact}",
+                            out[l]
+                        );
+                        checked += 1;
+                        tight += usize::from(out[l] > base + 1e-9);
+                    }
+                }
+            }
+        }
+        assert!(checked > 10_000, "only {checked} states checked");
+        assert!(
+            tight > 1_000,
+            "the load bound rarely beats the plain one: {tight}"
+        );
+    }
+
+    // The tightest pruning: a cutoff just above the optimum, no local search, with and
+    // without dominance. The DP must still find the optimum and its visits.
+    #[test]
+    fn pruning_at_the_optimum_keeps_it() {
+        let mut compared = 0;
+        for seed in 0..1500u64 {
+            let n = 1 + (seed % 7) as usize;
+            let p = random_tray_problem(seed ^ 0x5EED, n, 1 + (seed % 5) as usize, seed % 3 == 1);
+            let exact = match brute::solve(&p, 2e6) {
+                Ok(e) => e,
+                Err(_) => continue,
+            };
+            for dominance in [Some(true), Some(false)] {
+                let opt = DpOptions {
+                    cutoff: Some(exact.cost * (1.0 + 1e-9) + 1e-9),
+                    local_rounds: 0,
+                    dominance,
+                    ..DpOptions::default()
+                };
+                let dp = solve(&p, &opt).unwrap();
+                let tol = 1e-9 * exact.cost.max(1.0);
+                assert!(dp.optimal, "seed {seed}");
+                assert!(
+                    (dp.cost - exact.cost).abs() <= tol,
+                    "seed {seed}: {} vs {}",
+                    dp.cost,
+                    exact.cost
+                );
+                check_visits(&p, &dp, seed);
+            }
+            compared += 1;
+        }
+        assert!(compared > 1000, "only {compared} instances compared");
+    }
 }

@@ -24,9 +24,9 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::kernel::relax;
+use super::kernel::{relax, triangle_slack};
 use super::layout::{for_bits, Layout};
-use super::{binom, state_entries, DpOptions, Tally, INF};
+use super::{binom, cmp_src, state_entries, DpOptions, Tally, HEAD, INF};
 use crate::solver::bounds::{Bounds, SubsetBound};
 use crate::solver::constraints::Legs;
 use crate::solver::{heuristic, local, to_actions, Compact, Problem, Solution, SolveError, Stats};
@@ -58,7 +58,15 @@ pub(super) fn solve(
     let relaxed = c.relaxed();
     let bounds = Bounds::new(&relaxed);
     let sub = opt.subset_bound.then(|| SubsetBound::new(&relaxed));
-    let root_lb = bounds.root();
+    let load_bound = LoadBound::new(c, legs, &bounds);
+    let root_lb = {
+        let mut r = vec![0.0; legs.buckets as usize + 1];
+        let base = sub
+            .as_ref()
+            .map_or(bounds.root(), |s| s.remaining(0).max(bounds.root()));
+        load_bound.fill(0, base, &mut r);
+        r[0]
+    };
     let inc = local::improve(c, &heuristic::feasible_start(c), opt.local_rounds);
     let (inc_cost, inc_visits) = c.placed(&inc);
     let ub = inc_cost.min(opt.cutoff.unwrap_or(INF));
@@ -115,6 +123,32 @@ pub(super) fn solve(
         abort.load(Ordering::Relaxed)
     };
     let mut frontier_lb = root_lb;
+    // Dominance inside a bucket (the direct rows use `nav` only): as in the plain DP.
+    let slack = if opt.dominance.unwrap_or(stats.states > 8 * (k * k) as u64) {
+        triangle_slack(&c.nav, k)
+    } else {
+        INF
+    };
+    let dominance = slack.is_finite();
+    stats.triangle_slack = dominance.then_some(slack);
+    let nd = legs.d;
+    let full = ((1u64 << n) - 1) as u32;
+    // V[b'] <= V[b] + nav[b][b'] + from_slack for every pair (the visit row is
+    // min_d h_d + from_d[b']); a small margin absorbs the rounding of the factored sums.
+    let from_slack = if nd > 0 {
+        let mut s = 0.0f64;
+        for dd in 0..nd {
+            let from = &legs.from[dd * k..(dd + 1) * k];
+            for b in 0..k {
+                for (b2, &f2) in from.iter().enumerate() {
+                    s = s.max(f2 - (from[b] + c.nav[b * k + b2]));
+                }
+            }
+        }
+        s + 1e-9
+    } else {
+        INF
+    };
     for layer in 0..n {
         let (ls, le) = (lay.layer_start[layer], lay.layer_start[layer + 1]);
         let len = le - ls;
@@ -125,22 +159,31 @@ pub(super) fn solve(
             .enumerate()
             .with_min_len(32)
             .map_init(
-                || vec![0u64; lay.words],
-                |u, (i, (block, live))| {
+                || {
+                    (
+                        vec![0u64; lay.words],
+                        Vec::<(f64, usize)>::new(),
+                        vec![0.0f64; nb + 1],
+                        vec![INF; nd],
+                        (vec![0u64; lay.words], Vec::<(usize, usize)>::new()),
+                    )
+                },
+                |(u, srcs, rest, heads, (tgt, runs)), (i, (block, live))| {
                     *live = false;
                     let mut t = Tally::default();
                     if timed_out() {
                         return t;
                     }
                     let s = lay.masks[ls + i];
-                    let mut rest = bounds.remaining(s as u64);
+                    let mut base = bounds.remaining(s as u64);
                     if let Some(sub) = &sub {
-                        rest = rest.max(sub.remaining(s as u64));
+                        base = base.max(sub.remaining(s as u64));
                     }
+                    load_bound.fill(s as u64, base, rest);
                     block.fill(INF);
                     if s == 0 {
-                        t.lb_min = rest;
-                        *live = rest < ub;
+                        t.lb_min = rest[0];
+                        *live = rest[0] < ub;
                         for j in 0..=nb {
                             block[j * k..(j + 1) * k].copy_from_slice(&c.start);
                         }
@@ -151,32 +194,100 @@ pub(super) fn solve(
                     let size = o1 - o0;
                     let vals = &tab[o0 * nb..o1 * nb];
                     lay.union(s, u);
+                    // Only the bases the extension reads: those of the objects not in S,
+                    // in aligned runs of CHUNK (the kernel works on contiguous slices).
+                    lay.union(full ^ s, tgt);
+                    target_runs(tgt, k, runs);
+                    // The visit row, factored through the drop-offs:
+                    // V[b'] = min_d (min_b E[S][L][b] + to_d[b]) + unload_d + from_d[b'].
+                    if nd > 0 {
+                        let bucket = &vals[(nb - 1) * size..nb * size];
+                        let rj = rest[nb];
+                        heads.fill(INF);
+                        let mut any = false;
+                        for_bits(u, |pos, b| {
+                            let v = bucket[pos];
+                            if v == INF || v + rj >= ub {
+                                return;
+                            }
+                            any = true;
+                            for (dd, h) in heads.iter_mut().enumerate() {
+                                let x = v + legs.to[dd * k + b];
+                                if x < *h {
+                                    *h = x;
+                                }
+                            }
+                        });
+                        if any {
+                            let visit = &mut block[(nb + 1) * k..];
+                            for (dd, &h) in heads.iter().enumerate() {
+                                relax(visit, &legs.from[dd * k..(dd + 1) * k], h + legs.unload[dd]);
+                            }
+                        }
+                        *live = any;
+                    }
                     for j in 1..=nb {
                         let bucket = &vals[(j - 1) * size..j * size];
+                        let lower = (j > 1).then(|| &vals[(j - 2) * size..(j - 1) * size]);
+                        let (done, row) = block.split_at_mut(j * k);
+                        let (row, visit_row) = row.split_at_mut(k);
+                        let visit_row = &visit_row[(nb - j) * k..];
+                        if j > 1 {
+                            // Every source of bucket j - 1 is one of bucket j: start from
+                            // its row and relax only the bases that got cheaper.
+                            let prev = &done[(j - 1) * k..];
+                            for &(lo, hi) in runs.iter() {
+                                row[lo..hi].copy_from_slice(&prev[lo..hi]);
+                            }
+                        }
+                        let rj = rest[j];
+                        srcs.clear();
                         for_bits(u, |pos, b| {
                             let v = bucket[pos];
                             if v == INF {
                                 return;
                             }
-                            if j == nb {
-                                t.lb_min = t.lb_min.min(v + rest);
+                            // A state of load l* sits in every bucket j >= l*, each bound
+                            // by rest[j] >= rest[l*]: the minimum over buckets bounds it.
+                            t.lb_min = t.lb_min.min(v + rj);
+                            if lower.is_some_and(|w| v >= w[pos]) {
+                                // Relaxed (or pruned, or dominated) in bucket j - 1
+                                // with the same value; the bound only grows with j.
+                                t.dominated += 1;
+                                return;
                             }
-                            if v + rest >= ub {
+                            if v + rj >= ub {
                                 t.pruned += 1;
                                 return;
                             }
-                            t.expanded += 1;
-                            relax(
-                                &mut block[j * k..(j + 1) * k],
-                                &c.nav[b * k..(b + 1) * k],
-                                v,
-                            );
-                            if j == nb {
-                                relax(&mut block[(nb + 1) * k..], &legs.via[b * k..(b + 1) * k], v);
-                            }
+                            srcs.push((v, b));
                         });
+                        if dominance {
+                            let head = HEAD.min(srcs.len());
+                            if srcs.len() > head {
+                                srcs.select_nth_unstable_by(head, cmp_src);
+                            }
+                            srcs[..head].sort_unstable_by(cmp_src);
+                        }
+                        for &(v, b) in srcs.iter() {
+                            // After a visit the tray is empty, so a state no cheaper than
+                            // the visit row at its base gains nothing from its own row.
+                            if v >= visit_row[b] + from_slack {
+                                t.dominated += 1;
+                                continue;
+                            }
+                            if dominance && v >= row[b] + slack {
+                                t.dominated += 1;
+                                continue;
+                            }
+                            t.expanded += 1;
+                            let nav = &c.nav[b * k..(b + 1) * k];
+                            for &(lo, hi) in runs.iter() {
+                                relax(&mut row[lo..hi], &nav[lo..hi], v);
+                            }
+                        }
                     }
-                    *live = t.expanded > 0;
+                    *live |= t.expanded > 0;
                     t
                 },
             )
@@ -186,6 +297,7 @@ pub(super) fn solve(
         }
         stats.expanded += tally.expanded;
         stats.pruned += tally.pruned;
+        stats.dominated += tally.dominated;
         frontier_lb = frontier_lb.max(tally.lb_min.min(ub));
 
         let (ns, ne) = (lay.layer_start[layer + 1], lay.layer_start[layer + 2]);
@@ -253,6 +365,16 @@ pub(super) fn solve(
                             }
                         }
                     }
+                    // Keep "at most l" exact: pruning a bucket's row (its bound grows with
+                    // the load) may leave a higher bucket above a lower one.
+                    for l in 1..nb {
+                        let (lo, hi) = chunk.split_at_mut(l * size);
+                        for (h, &x) in hi[..size].iter_mut().zip(&lo[(l - 1) * size..]) {
+                            if x < *h {
+                                *h = x;
+                            }
+                        }
+                    }
                 },
             );
         if abort.load(Ordering::Relaxed) {
@@ -304,6 +426,26 @@ pub(super) fn solve(
     })
 }
 
+// Granularity of the relaxed target runs (a multiple of the 4-wide kernel).
+const CHUNK: usize = 8;
+
+// The runs `[lo, hi)` of aligned CHUNK-blocks of `0..k` holding a bit of `bits`, merged.
+fn target_runs(bits: &[u64], k: usize, runs: &mut Vec<(usize, usize)>) {
+    runs.clear();
+    let mut lo = 0;
+    while lo < k {
+        let (w, off) = (lo / 64, lo % 64);
+        if (bits[w] >> off) & ((1u64 << CHUNK) - 1) != 0 {
+            let hi = (lo + CHUNK).min(k);
+            match runs.last_mut() {
+                Some(r) if r.1 == lo => r.1 = hi,
+                _ => runs.push((lo, hi)),
+            }
+        }
+        lo += CHUNK;
+    }
+}
+
 // Walk back from (full set, bucket L, base b) with the forward pass's exact arithmetic;
 // returns the grasps and the visits between them (not the final one).
 #[allow(clippy::type_complexity)]
@@ -322,7 +464,21 @@ fn reconstruct(
     let mut visits = Vec::new();
     let (mut t, mut l) = (full, nb);
     let mut u = vec![0u64; lay.words];
+    let rank = |u: &[u64], b: usize| {
+        u[..b / 64]
+            .iter()
+            .map(|w| w.count_ones() as usize)
+            .sum::<usize>()
+            + (u[b / 64] & ((1u64 << (b % 64)) - 1)).count_ones() as usize
+    };
     'outer: while t != 0 {
+        // A value copied up by the prefix minima came from a lower bucket: go there.
+        lay.union(t, &mut u);
+        let r = lay.range(t);
+        let (size, pos) = (r.len(), rank(&u, b));
+        while l > 1 && table[r.start * nb + (l - 2) * size + pos] == v {
+            l -= 1;
+        }
         let mut m = t;
         while m != 0 {
             let obj = m.trailing_zeros() as usize;
@@ -346,30 +502,41 @@ fn reconstruct(
                 let base = r.start * nb;
                 let bucket = |j: usize| &table[base + (j - 1) * size..base + j * size];
                 let mut found = None;
-                // Direct, from bucket l - w.
-                if l > w {
-                    let vals = bucket(l - w);
+                // Direct: the row of bucket l - w holds sources of every bucket up to it.
+                for j in (1..=l.saturating_sub(w)).rev() {
+                    let vals = bucket(j);
                     for_bits(&u, |pos, pb| {
                         let x = vals[pos];
                         if found.is_none() && x != INF && (x + c.nav[pb * k + b]) + g == v {
-                            found = Some((pb, x, l - w, false));
+                            found = Some((pb, x, j, None));
                         }
                     });
+                    if found.is_some() {
+                        break;
+                    }
                 }
-                // Through a visit, from bucket L.
+                // Through a visit, from bucket L, with the factored sums of the forward pass.
                 if found.is_none() {
                     let vals = bucket(nb);
                     for_bits(&u, |pos, pb| {
                         let x = vals[pos];
-                        if found.is_none() && x != INF && (x + legs.via(pb, b)) + g == v {
-                            found = Some((pb, x, nb, true));
+                        if found.is_some() || x == INF {
+                            return;
+                        }
+                        for dd in 0..legs.d {
+                            let y = ((x + legs.to[dd * k + pb]) + legs.unload[dd])
+                                + legs.from[dd * k + b];
+                            if y + g == v {
+                                found = Some((pb, x, nb, Some(dd)));
+                                return;
+                            }
                         }
                     });
                 }
                 if let Some((pb, x, j, through)) = found {
                     seq.push((obj, o));
-                    if through {
-                        visits.push((s.count_ones() as usize, legs.via_arg[pb * k + b]));
+                    if let Some(dd) = through {
+                        visits.push((s.count_ones() as usize, dd));
                     }
                     (t, b, v, l) = (s, pb, x, j);
                     continue 'outer;
@@ -382,3 +549,125 @@ fn reconstruct(
     visits.reverse();
     (seq, visits)
 }
+
+/// Admissible bounds on the rest of a plan that count the drop-off visits the tray
+/// forces (see docs/solver.md, "Bounds with the tray").
+///
+/// From a state of load `l` with remaining objects `R` and drop-offs, every plan makes at
+/// least `ceil((l + W(R)) / C)` more visits, the final one included, where `W(R)` sums
+/// the smallest (tracked) load of each object in `R`; so at least `V = ceil((l + W) / C)
+/// - 1` legs into objects of `R` go through a drop-off. Such a leg into `r` costs at
+/// least `vin[r] = min_(b,g) g + min_p via[p][b]` with its grasp, and at least the
+/// relaxed term `lb_in[r]` of [`Bounds`] anyway, so the in-sum grows by the `V` smallest
+/// `e[r] = max(0, vin[r] - lb_in[r])` over `R`. In the averaged sum each visit leg has
+/// `via - min(nav, via) >= delta` (the smallest such gap over all pairs of bases) and is
+/// counted twice, except the first leg, once: it grows by `(V - 1/2) * delta`. Without
+/// drop-offs a state with `l + W > C` has no completion at all.
+pub(super) struct LoadBound {
+    cap: u64,
+    tracked: bool,
+    drop: bool,
+    wmin: Vec<u64>,
+    extra: Vec<f64>,
+    delta: f64,
+    lb_in: Vec<f64>,
+    lb_avg: Option<Vec<f64>>,
+    min_end: f64,
+}
+
+impl LoadBound {
+    pub(super) fn new(c: &Compact, legs: &Legs, bounds: &Bounds) -> LoadBound {
+        let k = c.k;
+        const SAFE: f64 = 1e-10;
+        // min_p via[p][b] per base.
+        let mut via_in = vec![INF; k];
+        for p in 0..k {
+            for (x, &y) in via_in.iter_mut().zip(&legs.via[p * k..(p + 1) * k]) {
+                *x = x.min(y);
+            }
+        }
+        let extra = (0..c.n)
+            .map(|r| {
+                let vin = c.options[r]
+                    .iter()
+                    .map(|&(b, g, _)| g + via_in[b])
+                    .fold(INF, f64::min);
+                let e = vin * (1.0 - SAFE) - bounds.lb_in[r] * (1.0 + SAFE);
+                if e.is_finite() {
+                    e.max(0.0)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let mut delta = INF;
+        for (&nv, &vv) in c.nav.iter().zip(&legs.via) {
+            delta = delta.min((vv - nv).max(0.0));
+        }
+        let delta = if delta.is_finite() {
+            delta * (1.0 - SAFE)
+        } else {
+            0.0
+        };
+        LoadBound {
+            cap: u64::from(legs.buckets),
+            tracked: legs.tracked,
+            drop: legs.d > 0,
+            wmin: c
+                .loads
+                .iter()
+                .map(|ls| ls.iter().map(|&w| u64::from(legs.w(w))).min().unwrap_or(0))
+                .collect(),
+            extra,
+            delta,
+            lb_in: bounds.lb_in.clone(),
+            lb_avg: bounds.lb_avg.clone(),
+            min_end: bounds.min_end,
+        }
+    }
+
+    /// `out[l]`, `l = 0..=C`: a bound on the rest after grasping `done`, with load `l`
+    /// since the last visit, never below `base` (the bound without the tray's visits).
+    pub(super) fn fill(&self, done: u64, base: f64, out: &mut [f64]) {
+        out.fill(base);
+        if !self.tracked {
+            return;
+        }
+        let n = self.wmin.len();
+        let mut e = [0.0f64; 64];
+        let (mut cnt, mut w, mut si, mut sa) = (0usize, 0u64, self.min_end, 0.0);
+        for r in (0..n).filter(|&r| done >> r & 1 == 0) {
+            e[cnt] = self.extra[r];
+            cnt += 1;
+            w += self.wmin[r];
+            si += self.lb_in[r];
+            if let Some(a) = &self.lb_avg {
+                sa += a[r];
+            }
+        }
+        let e = &mut e[..cnt];
+        e.sort_unstable_by(f64::total_cmp);
+        for (l, o) in out.iter_mut().enumerate() {
+            let load = l as u64 + w;
+            if !self.drop {
+                if load > self.cap {
+                    *o = INF;
+                }
+                continue;
+            }
+            let visits = (load.div_ceil(self.cap) as usize)
+                .saturating_sub(1)
+                .min(cnt);
+            if visits == 0 {
+                continue;
+            }
+            let mut b = si + e[..visits].iter().sum::<f64>();
+            if self.lb_avg.is_some() {
+                b = b.max(sa + (visits as f64 - 0.5) * self.delta);
+            }
+            *o = o.max(b * (1.0 - SAFE_REL));
+        }
+    }
+}
+
+const SAFE_REL: f64 = 1e-12;
