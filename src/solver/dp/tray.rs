@@ -269,7 +269,8 @@ pub(super) fn solve(
                             }
                             srcs[..head].sort_unstable_by(cmp_src);
                         }
-                        for &(v, b) in srcs.iter() {
+                        let head = if dominance { HEAD.min(srcs.len()) } else { 0 };
+                        for (x, &(v, b)) in srcs.iter().enumerate() {
                             // After a visit the tray is empty, so a state no cheaper than
                             // the visit row at its base gains nothing from its own row.
                             if v >= visit_row[b] + from_slack {
@@ -282,6 +283,12 @@ pub(super) fn solve(
                             }
                             t.expanded += 1;
                             let nav = &c.nav[b * k..(b + 1) * k];
+                            if x < head {
+                                // The cheapest sources, over every base: their values at
+                                // the other sources' bases are what dominance compares.
+                                relax(row, nav, v);
+                                continue;
+                            }
                             for &(lo, hi) in runs.iter() {
                                 relax(&mut row[lo..hi], &nav[lo..hi], v);
                             }
