@@ -8,16 +8,21 @@
 //!
 //! * **relax** (per `S` of layer k): `R_S[j][b'] = min_b E[S][j][b] + nav[b][b']` for
 //!   `j = 1..=L` (for `S = {}`: `start_nav[b']` for every `j`, the tray empty), and the
-//!   visit row `V_S[b'] = min_b E[S][L][b] + via[b][b']` (none for `S = {}`).
+//!   visit row `V_S[b'] = min_b E[S][L][b] + via[b][b']` (none for `S = {}`), computed
+//!   as `min_d (min_b E[S][L][b] + to_d[b]) + unload_d + from_d[b']` in `O(K D)`.
+//!   `R_S[j]` starts from `R_S[j - 1]` and relaxes only the bases whose value dropped;
+//!   dominance (the triangle slack of `nav`, and the visit row) skips sources; each
+//!   relaxation covers only the blocks of bases the extension reads.
 //! * **extend** (per `T`, pulling): for `n` in `T`, an allowed option `(b', g, w)` of `n`
 //!   and `l >= w`: `E[T][l][b'] = min(R_(T-n)[l - w][b'], V_(T-n)[b']) + g` (the first
-//!   term only when `l - w >= 1`, or `T - n = {}`).
+//!   term only when `l - w >= 1`, or `T - n = {}`), then prefix minima over `l`.
 //!
 //! The job closes with `finish[b]` (the final visit with drop-offs, else `end_nav` or 0)
-//! from bucket `L`. Bounds are those of [`Compact::relaxed`] (admissible, see there),
-//! pruning, the time limit and the lower bound work as in the plain DP; dominance is
-//! not used here. The plan, visits included, is walked back from the stored values with
-//! the forward arithmetic, like [`super::reconstruct`].
+//! from bucket `L`. Bounds are those of [`Compact::relaxed`] raised by [`LoadBound`] (the
+//! visits the tray forces; admissible, see there and docs/solver.md), per bucket;
+//! pruning, the time limit and the lower bound work as in the plain DP. The plan, visits
+//! included, is walked back from the stored values with the forward arithmetic, like
+//! [`super::reconstruct`].
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
