@@ -377,8 +377,9 @@ pub(super) fn solve(
                             }
                         }
                     }
-                    // Keep "at most l" exact: pruning a bucket's row (its bound grows with
-                    // the load) may leave a higher bucket above a lower one.
+                    // Keep "at most l" explicit. The rows already guarantee it (R_S[j]
+                    // holds every source of R_S[j - 1], each bucket pruned by its own
+                    // bound), so this only guards the invariant the bounds rely on.
                     for l in 1..nb {
                         let (lo, hi) = chunk.split_at_mut(l * size);
                         for (h, &x) in hi[..size].iter_mut().zip(&lo[(l - 1) * size..]) {
