@@ -7,6 +7,9 @@ canteen``; λ = 0.25 m, φ = 45°, the robot's tray of 4 slots, one drop-off cou
   all (the target reads "3 tables × 5 objects": both readings are measured);
 * ``4x16``: 16 objects over 4 tables.
 
+"in-proc" is the same path in this process (``load_scene`` then ``plan_scene``, cold cache),
+without the interpreter start and imports (about 1.4 s here).
+
 Per canteen it times ``tableclear plan FILE`` in a fresh process (interpreter start, imports,
 reading and checking the file, costs with a cold reachability cache, the exact DP, printing),
 and, in this process, the DP alone on the room's problem and on the same problem without its
@@ -27,8 +30,10 @@ from pathlib import Path
 
 from _machine import machine, median_time
 from tableclear.costs.problem import compute_costs, to_problem
+from tableclear.pipeline import plan_scene
 from tableclear.planning import Problem, solve
 from tableclear.reachability.cache import NpzCache
+from tableclear.scene import load_scene
 from tableclear.scene.layouts import canteen_scene
 
 CASES = {"3t5": (3, 5), "3x5": (3, 15), "4x16": (4, 16)}
@@ -57,7 +62,7 @@ def main() -> None:
     args = ap.parse_args()
     print(f"machine: {machine()}")
     print(f"median of {args.runs} runs per canteen; ratio = DP with the tray / DP without it")
-    header = f"{'case':5} {'seed':>4} {'N':>3} {'K':>4} {'plan (CLI)':>11} {'DP':>8} {'DP, no tray':>12} {'ratio':>6} {'visits':>6}"
+    header = f"{'case':5} {'seed':>4} {'N':>3} {'K':>4} {'plan (CLI)':>11} {'in-proc':>9} {'DP':>8} {'DP, no tray':>12} {'ratio':>6} {'visits':>6}"
     print(header)
     with tempfile.TemporaryDirectory() as tmp:
         for case in args.cases:
@@ -72,6 +77,13 @@ def main() -> None:
                     for r in range(args.runs)
                 )
                 walls.append(cli)
+                api = median_time(
+                    lambda path=path: plan_scene(
+                        load_scene(str(path)), cache=NpzCache(enabled=False)
+                    ),
+                    args.runs,
+                    warmup=0,
+                )
                 p = to_problem(compute_costs(scene, cache=NpzCache(enabled=False)))
                 bare = Problem(p.num_objects, p.num_bases, p.start_nav, p.nav, p.actions)
                 plan = solve(p, "dp")
@@ -79,10 +91,13 @@ def main() -> None:
                 dp = median_time(lambda p=p: solve(p, "dp"), args.runs, warmup=0)
                 base = median_time(lambda b=bare: solve(b, "dp"), args.runs, warmup=0)
                 print(
-                    f"{case:5} {seed:>4} {p.num_objects:>3} {p.num_bases:>4} {cli:>10.2f}s "
+                    f"{case:5} {seed:>4} {p.num_objects:>3} {p.num_bases:>4} {cli:>10.2f}s {api:>8.2f}s "
                     f"{dp:>7.2f}s {base:>11.2f}s {dp / base:>6.1f} {len(plan.dropoffs):>6}"
                 )
-            print(f"{case}: scene file to proven-optimal plan, worst canteen {max(walls):.2f} s")
+            print(
+                f"{case}: scene file to proven-optimal plan, worst canteen {max(walls):.2f} s "
+                "(CLI, fresh process)"
+            )
 
 
 if __name__ == "__main__":
