@@ -36,7 +36,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from tableclear.costs.grasp import GraspTimer
 from tableclear.costs.navigation import NavWorld
@@ -84,6 +83,10 @@ def match_truth(believed: Scene, truth: Scene, gate: float) -> dict[str, str]:
     pb = np.array([o.position[:2] for o in believed.objects])
     pt = np.array([o.position[:2] for o in truth.objects])
     d = np.hypot(*(pb[:, None, :] - pt[None, :, :]).transpose(2, 0, 1))
+    # Imported here: scipy.optimize takes about 1 s to import, which every CLI
+    # command would otherwise pay at start-up.
+    from scipy.optimize import linear_sum_assignment
+
     rows, cols = linear_sum_assignment(np.where(d <= gate, d, 1e6))
     return {
         believed.objects[r].id: truth.objects[c].id

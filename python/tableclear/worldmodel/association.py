@@ -16,7 +16,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from tableclear.geometry import FloatArray
 
@@ -59,6 +58,10 @@ def assign(cost: FloatArray, gate: float) -> tuple[IntArray, IntArray]:
     # Clipping the saving at zero makes an inadmissible pair worth exactly as much as no
     # pair, so a full rectangular assignment on it is an optimal partial matching.
     saving = np.where(np.isfinite(cost) & (cost <= gate), gate - cost, 0.0)
+    # Imported here: scipy.optimize takes about 1 s to import, which every CLI
+    # command would otherwise pay at start-up.
+    from scipy.optimize import linear_sum_assignment
+
     rows, cols = linear_sum_assignment(saving, maximize=True)
     keep = saving[rows, cols] > 0.0
     return rows[keep].astype(np.int64), cols[keep].astype(np.int64)

@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field
-from scipy.spatial.transform import Rotation
 
 from tableclear._files import read_yaml, validate_file_data
 from tableclear.errors import UserInputError
@@ -242,6 +241,8 @@ class SimulatedDetector:
         p_camera = p_camera_true + noise
         rotvec = rng.normal(0.0, np.radians(prm.orientation_sigma_deg), (n, 3))
         R_camera_object = np.einsum("ij,njk->nik", t_cw[:3, :3], R_world_object)
+        from scipy.spatial.transform import Rotation  # slow to import: only when used
+
         R_noisy = R_camera_object @ Rotation.from_rotvec(rotvec).as_matrix()
         q_camera = Rotation.from_matrix(R_noisy).as_quat()
         q_camera[rng.random(n) >= prm.orientation_rate] = np.nan

@@ -13,14 +13,25 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
-import motmetrics as mm
 import numpy as np
 
 from tableclear.geometry import FloatArray
 from tableclear.scene.schema import Scene
 from tableclear.worldmodel.anchoring import Anchor
 from tableclear.worldmodel.association import assign
+
+if TYPE_CHECKING:
+    import motmetrics as mm
+
+
+def _mm() -> Any:
+    # motmetrics pulls in pandas and scipy.io (about 0.9 s): import it only when scoring.
+    import motmetrics
+
+    return motmetrics
+
 
 MATCH_GATE = 0.10
 """Largest distance (m) at which an anchor counts as the estimate of a true object."""
@@ -99,7 +110,7 @@ class TrackingAccumulator:
     """MOT events of one run, one :meth:`add` per time step."""
 
     def __init__(self, truth: Scene, gate: float = MATCH_GATE) -> None:
-        self._acc = mm.MOTAccumulator(auto_id=True)
+        self._acc = _mm().MOTAccumulator(auto_id=True)
         # motmetrics 1.4 stores ids as floats: number the objects, and use anchor numbers.
         self._ids = list(range(1, len(truth.objects) + 1))
         self._p_true = np.array([o.position for o in truth.objects], dtype=np.float64).reshape(
@@ -123,7 +134,7 @@ class TrackingAccumulator:
 
 def mot_summary(accumulators: Sequence[TrackingAccumulator]) -> dict[str, float]:
     """MOTA, IDF1 and identity switches pooled over runs (motmetrics' "overall")."""
-    mh = mm.metrics.create()
+    mh = _mm().metrics.create()
     summary = mh.compute_many(
         [a.accumulator for a in accumulators],
         metrics=["mota", "idf1", "num_switches", "num_false_positives", "num_misses"],
