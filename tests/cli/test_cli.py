@@ -108,3 +108,18 @@ def test_ci_runs_the_readme_test_command() -> None:
     assert m, "README has no one-line test command"
     ci = (ROOT / ".ci" / "run").read_text()
     assert m.group(1).strip() in ci.splitlines()
+
+
+def test_a_plot_path_must_be_png_and_a_seed_non_negative(tmp_path: Path) -> None:
+    scene = tmp_path / "s.yaml"
+    assert run("scene", "random", "--seed", "0", "-o", str(scene)).returncode == 0
+    for cmd in ("costs", "plan"):
+        out = run(cmd, str(scene), "--plot", str(tmp_path / "p.xyz"))
+        assert out.returncode == 2, out.stderr
+        assert "--plot" in out.stderr and "p.xyz" in out.stderr and ".png" in out.stderr
+        assert "Traceback" not in out.stderr
+        assert not (tmp_path / "p.xyz").exists()  # nothing half-written
+    out = run("plan", str(scene), "--plot", str(tmp_path / "p.PNG"))
+    assert out.returncode == 0 and (tmp_path / "p.PNG").stat().st_size > 1000
+    bad = run("scene", "random", "--seed", "-1", "-o", str(tmp_path / "n.yaml"))
+    assert bad.returncode == 2 and "--seed" in bad.stderr and "Traceback" not in bad.stderr

@@ -46,6 +46,14 @@ def check_margin(margin: float) -> None:
         raise UserInputError(f"--margin: must be a length from 0 to 1 m, got {margin:g}")
 
 
+def check_png(path: Path | None, option: str = "--plot") -> None:
+    """Validate a figure path: figures are written as PNG, so the name must say so."""
+    if path is not None and path.suffix.lower() != ".png":
+        raise UserInputError(
+            f"{option}: '{path}' must end in .png (figures are written as PNG images)"
+        )
+
+
 def check_grid(lam: float, phi: float) -> None:
     """Validate the ``--lambda`` and ``--phi`` (degrees) options, as ``GridSpec`` will."""
     if problems := grid_problems(lam, math.radians(phi)):
@@ -88,6 +96,7 @@ def costs_cmd(
     geometry_blind: BlindOpt = False,
 ) -> None:
     """Per object: candidate base poses and pick times; optionally plot them."""
+    check_png(plot)
     costs = _costs(scene, lam, phi, no_cache, margin, geometry_blind)
     t = Table(title=f"{scene}: λ = {lam:g} m, φ = {phi:g}°, K = {len(costs.bases)} base poses")
     s = costs.scene

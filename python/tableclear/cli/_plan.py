@@ -21,6 +21,7 @@ from tableclear.cli._costs import (
     PhiOpt,
     check_grid,
     check_margin,
+    check_png,
 )
 from tableclear.cli._solve import check_method
 from tableclear.costs.collisions import DEFAULT_MARGIN
@@ -132,6 +133,7 @@ def plan_command(
     """Plan base poses, grasps and their order for a scene, minimising the total time."""
     check_method(method)
     check_grid(lam, phi)
+    check_png(plot)
     check_margin(margin)
     sc = load_scene(str(scene))
     sp = plan_scene(

@@ -66,6 +66,8 @@ def random_cmd(
 ) -> None:
     """Write a random scene: the paper's single table with objects and a free start pose, or
     a canteen of several tables (--layout canteen)."""
+    if seed < 0:
+        raise UserInputError(f"--seed: must be an integer >= 0, got {seed}")
     if layout not in LAYOUTS:
         raise UserInputError(f"--layout: {layout!r} is unknown; choose one of {', '.join(LAYOUTS)}")
     if clutter not in CLUTTER_MODES:
