@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tableclear.experiments import ablation, paper
+from tableclear.experiments import ablation, paper, reporting
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -70,12 +70,12 @@ def test_bootstrap_interval_contains_the_estimate_and_is_seeded() -> None:
     rng = np.random.default_rng(0)
     base = rng.uniform(80, 100, 25)
     ours = base * rng.uniform(0.6, 0.8, 25)
-    est, lo, hi = paper.bootstrap_saving(ours, base, seed=1, n_boot=2000)
+    est, lo, hi = reporting.bootstrap_saving(ours, base, seed=1, n_boot=2000)
     assert lo < est < hi
     assert est == pytest.approx(100 * (1 - ours.mean() / base.mean()))
-    assert paper.bootstrap_saving(ours, base, seed=1, n_boot=2000) == (est, lo, hi)
+    assert reporting.bootstrap_saving(ours, base, seed=1, n_boot=2000) == (est, lo, hi)
     # Identical samples: no saving and no spread.
-    assert paper.bootstrap_saving(base, base, seed=1, n_boot=200) == (0.0, 0.0, 0.0)
+    assert reporting.bootstrap_saving(base, base, seed=1, n_boot=200) == (0.0, 0.0, 0.0)
 
 
 def test_a_dp_loss_is_reported_as_a_violation(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -24,11 +24,10 @@ from tableclear.experiments.paper import (
     SceneResult,
     SceneTask,
     check_options,
-    csv_text,
-    describe,
     run_tasks,
     scene_seed,
 )
+from tableclear.experiments.reporting import csv_text, describe
 
 DEFAULT_LAMBDAS: tuple[float, ...] = (0.5, 0.25, 0.1, 0.05)
 """The paper's Fig. 7 translation steps, m."""

@@ -32,7 +32,8 @@ from tableclear._io import atomic_write_text
 from tableclear.costs.collisions import plan_contacts, plan_motions
 from tableclear.costs.problem import CostModel, compute_costs, to_problem
 from tableclear.errors import UserInputError
-from tableclear.experiments.paper import csv_text, describe, run_tasks, scene_seed
+from tableclear.experiments.paper import run_tasks, scene_seed
+from tableclear.experiments.reporting import csv_text, describe
 from tableclear.planning import Plan, check_plan, solve
 from tableclear.reachability.cache import NpzCache
 from tableclear.reachability.candidates import grid_problems

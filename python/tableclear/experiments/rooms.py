@@ -34,16 +34,15 @@ import numpy as np
 from tableclear.costs.problem import compute_costs, to_problem
 from tableclear.errors import UserInputError
 from tableclear.experiments.naive import DEFAULT_STEP, naive_plan
-from tableclear.experiments.paper import (
+from tableclear.experiments.paper import run_tasks, scene_seed
+from tableclear.experiments.reporting import (
     METHOD_LABELS,
     N_BOOTSTRAP,
     cost_boxplot,
     describe,
     dp_savings,
     results_table,
-    run_tasks,
     saving_cells,
-    scene_seed,
     write_bench_files,
 )
 from tableclear.planning import Plan, check_plan, solve
