@@ -26,6 +26,7 @@ import numpy as np
 
 from tableclear.errors import UserInputError
 from tableclear.geometry import FloatArray, invert
+from tableclear.robot._derived import derived
 from tableclear.robot.kinematics import ArmKinematics
 from tableclear.robot.model import RobotModel
 
@@ -108,7 +109,12 @@ class GraspTimer:
 
     @classmethod
     def of(cls, robot: RobotModel) -> GraspTimer:
-        """The timer of ``robot``, with its tray branches solved."""
+        """The timer of ``robot``, with its tray branches solved (built once per model; its
+        arrays are read-only)."""
+        return derived(robot, "grasp-timer", lambda: cls._build(robot))
+
+    @classmethod
+    def _build(cls, robot: RobotModel) -> GraspTimer:
         kin = ArmKinematics.of(robot)
         arm = robot.arm
         lower, upper = np.asarray(arm.lower), np.asarray(arm.upper)
@@ -128,7 +134,10 @@ class GraspTimer:
             for x in (arm.max_velocity, arm.max_acceleration, arm.max_jerk)
         )
         t_home = scurve_time(home - tray, v, a, j).max(axis=-1)
-        return cls(robot, home, tray, t_home, v, a, j, lower, upper)
+        arrays = [home, tray, t_home, v, a, j, lower, upper]
+        for x in arrays:
+            x.setflags(write=False)
+        return cls(robot, *arrays)
 
     def leg(self, q0: FloatArray, q1: FloatArray) -> FloatArray:
         """Duration of rest-to-rest joint moves q0 → q1 (..., 6) → (...), s."""

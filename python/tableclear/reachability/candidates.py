@@ -152,7 +152,7 @@ def grasp_key(
         {
             **extra,
             "v": CACHE_VERSION,
-            "robot": robot.fingerprint(),
+            "robot": hash_key(robot.fingerprint()),
             "lam": round(grid.lam, 12),
             "phi": round(grid.phi, 12),
             "grasp": [round(float(x), 9) for x in T_world_tcp[:3].ravel()],
@@ -226,6 +226,7 @@ class CandidateEvaluator:
         self.table = table
         self.grid = grid
         self.region_idx = None if region is None else region.indices(grid)
+        self._region_hit: npt.NDArray[np.bool_] | None = None
         self.kin = ArmKinematics.of(robot)
         self.timer = GraspTimer.of(robot)
         self.caps = CapsuleModel.of(robot)
@@ -265,11 +266,13 @@ class CandidateEvaluator:
         T_world_flange = T_world_tcp @ self.T_tcp_flange
         p05 = T_world_flange[:3, 3] - dh.d6 * T_world_flange[:3, 2]
         r = self.wrist_reach + self.mount_offset
+        region_hit = None
         if self.region_idx is not None:
             # The region's poses within the same disk: the same set as below, intersected.
             ri = self.region_idx
             near = np.hypot(ri[:, 0] * g.lam - p05[0], ri[:, 1] * g.lam - p05[1]) <= r
             idx = ri[near]
+            region_hit = self._region_footprint_hit()[near]
         else:
             ix = np.arange(np.floor((p05[0] - r) / g.lam), np.ceil((p05[0] + r) / g.lam) + 1)
             iy = np.arange(np.floor((p05[1] - r) / g.lam), np.ceil((p05[1] + r) / g.lam) + 1)
@@ -292,9 +295,14 @@ class CandidateEvaluator:
             ]
         )
         keep = np.linalg.norm(p01 - p05, axis=1) <= self.wrist_reach + 1e-9
-        b = self.robot.base
-        t = self.table
-        hit = _rects_overlap(
+        hit = self._footprint_hit(pose) if region_hit is None else region_hit
+        out: IntArray = idx[keep & ~hit]
+        return out
+
+    def _footprint_hit(self, pose: FloatArray) -> npt.NDArray[np.bool_]:
+        """Whether the base footprint at each pose (M, 3) overlaps the table."""
+        b, t = self.robot.base, self.table
+        return _rects_overlap(
             pose[:, :2],
             pose[:, 2],
             np.array([b.length / 2, b.width / 2]),
@@ -302,8 +310,15 @@ class CandidateEvaluator:
             t.pose[2],
             np.array([t.size[0] / 2, t.size[1] / 2]),
         )
-        out: IntArray = idx[keep & ~hit]
-        return out
+
+    def _region_footprint_hit(self) -> npt.NDArray[np.bool_]:
+        """:meth:`_footprint_hit` of every region pose, computed once: it depends on the
+        pose and the table only, not on the grasp."""
+        if self._region_hit is None:
+            assert self.region_idx is not None
+            ri = self.region_idx
+            self._region_hit = self._footprint_hit(self.grid.pose(ri[:, 0], ri[:, 1], ri[:, 2]))
+        return self._region_hit
 
     # -- stage 2..4 -------------------------------------------------------------------------
     def evaluate(

@@ -62,6 +62,7 @@ from tableclear.reachability.obstacles import (
     shape_centre,
     table_box,
 )
+from tableclear.robot._derived import derived
 from tableclear.robot.model import RobotModel
 from tableclear.scene.library import ObjectLibrary, default_library
 from tableclear.scene.schema import Scene
@@ -277,7 +278,11 @@ class PickChecker:
         # picks whose arm, base and table clearance is already known (the reachability sweep).
         self.robot_checks = robot_checks
         self.self_pairs = (
-            self_collision_pairs(caps, self.dh, self.home)
+            derived(
+                robot,
+                "self-collision-pairs",
+                lambda: self_collision_pairs(caps, self.dh, self.home),
+            )
             if robot_checks
             else np.zeros((0, 2), dtype=np.int64)
         )

@@ -9,10 +9,11 @@ from __future__ import annotations
 import copy
 import json
 import math
+from collections.abc import Mapping
 from functools import cache, cached_property
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, Self
 
 import numpy as np
 from pydantic import (
@@ -42,6 +43,15 @@ Joints = tuple[StrictFloat, StrictFloat, StrictFloat, StrictFloat, StrictFloat, 
 
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+    def model_copy(self, *, update: Mapping[str, Any] | None = None, deep: bool = False) -> Self:
+        """A copy, without the values cached from this model (``cached_property``: pydantic
+        copies them along, and with ``update`` they would be stale)."""
+        out = super().model_copy(update=update, deep=deep)
+        fields = type(out).model_fields
+        for name in [k for k in out.__dict__ if k not in fields]:
+            del out.__dict__[name]
+        return out
 
 
 class PoseSpec(_Model):
@@ -266,9 +276,14 @@ class RobotModel(_Model):
         """Pose of the TCP in the flange frame."""
         return self.gripper.tcp.matrix
 
-    def fingerprint(self) -> str:
-        """A stable text of the whole model, for cache keys."""
+    @cached_property
+    def _fingerprint(self) -> str:
         return json.dumps(self.model_dump(mode="json"), sort_keys=True)
+
+    def fingerprint(self) -> str:
+        """A stable text of the whole model, for cache keys (computed once: the model is
+        frozen)."""
+        return self._fingerprint
 
 
 def load_robot(path: str | Path | None = None) -> RobotModel:
