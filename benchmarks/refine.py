@@ -7,9 +7,9 @@ costs, as ``bench paper`` and ``bench ablation``), each scene is planned (costs 
 
 * coarse: λ = 0.25 m, φ = 45°;
 * full fine: λ = 0.05 m, φ = 45° (the ablation's fine row: its φ);
-* refine: the coarse plan, the default intermediate level (``--direct``: none), then
-  λ = 0.05 m, φ = ``--fine-phi`` around the last plan's base poses (``--polish``: then the
-  pose polish, ``tableclear.refine.POLISH``).
+* refine: the coarse plan, the default ladder of levels (``--direct``: none), then the fine
+  grid (default ``tableclear.refine.DEFAULT_FINE``) around the best plan's base poses
+  (``--polish``: then the pose polish, ``tableclear.refine.polish_level``).
 
 Reported: mean costs, the mean saving of full fine and of refine over coarse, their ratio
 (target >= 90 %), median plan times and the time ratio refine / coarse (target <= 3).
@@ -28,10 +28,9 @@ from tableclear.pipeline import plan_scene
 from tableclear.reachability.cache import NpzCache
 from tableclear.refine import (
     DEFAULT_FINE,
-    DEFAULT_HALF_XY,
-    DEFAULT_HALF_YAW_DEG,
     DEFAULT_VIA,
-    POLISH,
+    Level,
+    polish_level,
     refine_plan,
     usable_via,
 )
@@ -46,44 +45,47 @@ def main() -> None:
     ap.add_argument("--scenes", type=int, default=25)
     ap.add_argument("--objects", type=int, default=5)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--fine-lambda", type=float, default=0.05)
+    ap.add_argument("--fine-lambda", type=float, default=None, help="default: refine's default")
     ap.add_argument("--fine-phi", type=float, default=None, help="default: refine's default")
-    ap.add_argument("--half-xy", type=float, default=DEFAULT_HALF_XY)
-    ap.add_argument("--half-yaw", type=float, default=DEFAULT_HALF_YAW_DEG)
+    ap.add_argument("--half-xy", type=float, default=None, help="default: the last level's cell")
+    ap.add_argument("--half-yaw", type=float, default=None, help="default: the last level's cell")
     ap.add_argument("-v", "--verbose", action="store_true", help="one line per scene")
     ap.add_argument("--direct", action="store_true", help="no intermediate level")
-    ap.add_argument("--polish", action="store_true", help="with the pose polish (POLISH)")
+    ap.add_argument("--polish", action="store_true", help="with the pose polish (polish_level)")
     args = ap.parse_args()
-    fine = (args.fine_lambda, args.fine_phi if args.fine_phi is not None else DEFAULT_FINE[1])
+    fine = (
+        args.fine_lambda if args.fine_lambda is not None else DEFAULT_FINE[0],
+        args.fine_phi if args.fine_phi is not None else DEFAULT_FINE[1],
+    )
     via = [] if args.direct else usable_via(DEFAULT_VIA, fine, COARSE)
+    polish = polish_level(fine) if args.polish else None
+    steps, grid = [], COARSE
+    for v in (*via, Level(*fine, args.half_xy, args.half_yaw)):
+        hx, hy = v.halves(grid)
+        steps.append(f"λ = {v.lam:g} m φ = {v.phi_deg:g}° within ±{hx:g} m, ±{hy:g}°")
+        grid = (v.lam, v.phi_deg)
+    if polish is not None:
+        steps.append(
+            f"polish λ = {polish.lam:g} m φ = {polish.phi_deg:g}° within ±{polish.half_xy:g} m, "
+            f"±{polish.half_yaw_deg:g}° (objects fixed)"
+        )
     print(machine())
     print(
         f"{args.scenes} scenes x {args.objects} objects (seed {args.seed}), reachability cache "
         f"off (cold) for all; coarse λ = {COARSE[0]} m φ = {COARSE[1]:g}°, full fine "
-        f"λ = {FULL_FINE[0]} m φ = {FULL_FINE[1]:g}°, refine to λ = {fine[0]} m "
-        f"φ = {fine[1]:g}° within ±{args.half_xy:g} m, ±{args.half_yaw:g}°"
-        + "".join(
-            f", via λ = {v.lam:g} m φ = {v.phi_deg:g}° within ±{v.half_xy:g} m, "
-            f"±{v.half_yaw_deg:g}°"
-            for v in via
-        )
-        + (
-            f", polish λ = {POLISH.lam:g} m φ = {POLISH.phi_deg:g}° within ±{POLISH.half_xy:g} m,"
-            f" ±{POLISH.half_yaw_deg:g}° (objects fixed)"
-            if args.polish
-            else ""
-        )
+        f"λ = {FULL_FINE[0]} m φ = {FULL_FINE[1]:g}°; refine: "
+        + ", then ".join(steps)
         + "; solver: DP"
     )
     cold = NpzCache(enabled=False)
     rows: list[dict[str, Any]] = []
     for i in range(args.scenes):
         scene = random_scene(scene_seed(args.seed, i), args.objects)
-        t0 = time.perf_counter()
+        p0, t0 = time.process_time(), time.perf_counter()
         c = plan_scene(scene, "dp", lam=COARSE[0], phi_deg=COARSE[1], cache=cold)
-        t1 = time.perf_counter()
+        t1, p1 = time.perf_counter(), time.process_time()
         f = plan_scene(scene, "dp", lam=FULL_FINE[0], phi_deg=FULL_FINE[1], cache=cold)
-        t2 = time.perf_counter()
+        t2, p2 = time.perf_counter(), time.process_time()
         r = refine_plan(
             scene,
             COARSE,
@@ -91,11 +93,11 @@ def main() -> None:
             half_xy=args.half_xy,
             half_yaw_deg=args.half_yaw,
             via=via,
-            polish=POLISH if args.polish else None,
+            polish=polish,
             method="dp",
             cache=cold,
         )
-        t3 = time.perf_counter()
+        t3, p3 = time.perf_counter(), time.process_time()
         assert r.plan.optimal and f.plan.optimal and c.plan.optimal
         row = {
             "coarse": c.plan.cost,
@@ -105,6 +107,9 @@ def main() -> None:
             "t_coarse": t1 - t0,
             "t_fine": t2 - t1,
             "t_refine": t3 - t2,
+            "cpu_coarse": p1 - p0,
+            "cpu_refine": p3 - p2,
+            "levels": [v.plan.cost for v in r.via],
             "k": (len(c.costs.bases), len(f.costs.bases), len(r.costs.bases)),
         }
         rows.append(row)
@@ -148,6 +153,18 @@ def main() -> None:
         f"{statistics.median(r['k'][1] for r in rows):.0f} / "
         f"{statistics.median(r['k'][2] for r in rows):.0f}"
     )
+    cpu_ratio = median("cpu_refine") / median("cpu_coarse")
+    print(
+        f"CPU time (all threads), median: coarse {median('cpu_coarse'):.3f} s, refine "
+        f"{median('cpu_refine'):.3f} s: refine / coarse = {cpu_ratio:.2f} (less sensitive to "
+        "other jobs on the machine than the wall time)"
+    )
+    for j in range(min(len(r["levels"]) for r in rows)):
+        level = statistics.fmean(r["levels"][j] for r in rows)
+        print(
+            f"saving after level {j + 1} of the ladder: "
+            f"{100 * (mean('coarse') - level) / save_fine:.1f} % of the full fine saving"
+        )
     met = ratio >= 0.9 and t_ratio <= 3
     print("target met" if met else "target NOT met")
 

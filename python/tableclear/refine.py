@@ -1,23 +1,30 @@
 """Coarse-to-fine planning (``tableclear plan --refine``): plan on a coarse grid, then
-resample finer grids only around the base poses that plan uses and solve again.
+resample finer grids only around the base poses of the best plan so far and solve again.
 
 1. The coarse plan: :func:`~tableclear.pipeline.plan_scene` on the coarse grid (λ = 0.25 m,
    φ = 45° by default).
-2. Intermediate levels (:data:`DEFAULT_VIA`: λ = 0.1 m, φ = 22.5° within ±0.3 m and ±45°):
-   the costs on that grid inside boxes around the previous plan's base poses
-   (:class:`~tableclear.reachability.grid.Region`, the ``region`` option of
-   :func:`~tableclear.costs.problem.compute_costs`), solved again.
-3. The fine stage: the fine grid (λ = 0.05 m, φ = 11.25° by default) within ±0.1 m and ±22.5°
-   of the last plan's base poses, plus the coarse and intermediate plans' own poses; solved
-   by the same solver.
+2. A ladder of finer levels (:data:`DEFAULT_VIA`), each solved on the costs of its grid inside
+   boxes around the poses of the best plan so far (and of the previous level's plan when that
+   one differs; :class:`~tableclear.reachability.grid.Region`, the ``region`` option of
+   :func:`~tableclear.costs.problem.compute_costs`):
 
-The fine steps must divide the coarse ones (and the intermediate ones), so every earlier
-plan's poses are fine grid poses, and they are in the fine region: the refined problem holds
-those plans' own actions (same grasps, same pick times, navigation closed over more poses, so
-no slower), and with an exact solver the refined plan never costs more than the coarse one,
-unless it grasps an object more (one the coarse grid cannot reach but the fine region can).
-Should a solver with a time limit return a worse plan anyway, the coarse plan is kept
-(:attr:`RefinedPlan.kept_coarse`).
+   * λ = 0.1 m, φ = 45° within ±0.2 m and ±90°: one wide look, for regroupings the coarse
+     grid cannot express;
+   * λ = 0.05 m, φ = 11.25°, then λ = 0.025 m, φ = 5.625°, each within the cell of the
+     previous level's poses (± half its steps, and at least one step of its own).
+3. The fine stage: λ = 0.0125 m, φ = 2.8125° (:data:`DEFAULT_FINE`) within the cell of the
+   last level's poses; solved by the same solver.
+
+Every level also holds every earlier plan's own poses that lie on its grid. The fine steps
+must divide the coarse ones (and every level's), so every earlier plan's poses are fine grid
+poses in the fine region: the refined problem holds those plans' own actions (same grasps,
+same pick times, navigation closed over more poses, so no slower), and with an exact solver
+the refined plan never costs more than the coarse one, unless it grasps an object more (one
+the coarse grid cannot reach but the fine region can). Should a solver with a time limit
+return a worse plan anyway, the coarse plan is kept (:attr:`RefinedPlan.kept_coarse`).
+
+The ladder was tuned on ``bench paper``'s 25 scenes against the full λ = 0.05 m grid
+(``benchmarks/refine.py``, figures in ``docs/costs.md``).
 """
 
 from __future__ import annotations
@@ -42,32 +49,43 @@ from tableclear.scene.schema import Scene
 
 DEFAULT_COARSE: tuple[float, float] = (0.25, 45.0)
 """Coarse grid: λ (m), φ (degrees)."""
-DEFAULT_FINE: tuple[float, float] = (0.05, 11.25)
+DEFAULT_FINE: tuple[float, float] = (0.0125, 2.8125)
 """Fine grid: λ (m), φ (degrees)."""
-DEFAULT_HALF_XY = 0.1
-"""Half-width (m) in x and in y of the fine box around each base pose of the previous plan."""
-DEFAULT_HALF_YAW_DEG = 22.5
-"""Half-width (degrees) in yaw of the fine box around each base pose of the previous plan."""
 
 
 @dataclass(frozen=True)
 class Level:
-    """An intermediate grid between coarse and fine: λ (m), φ (degrees), and the half-widths
-    of the boxes around the previous plan's poses that it is sampled in (m, degrees)."""
+    """A grid between coarse and fine: λ (m), φ (degrees), and the half-widths of the boxes
+    around the previous plans' poses that it is sampled in (m, degrees). None: the cell of
+    the previous stage's grid, half its step (and at least one step of this level)."""
 
     lam: float
     phi_deg: float
-    half_xy: float
-    half_yaw_deg: float
+    half_xy: float | None = None
+    half_yaw_deg: float | None = None
+
+    def halves(self, prev: tuple[float, float]) -> tuple[float, float]:
+        """The half-widths (m, degrees) after a stage on the grid ``prev`` (λ m, φ degrees)."""
+        hx = max(prev[0] / 2, self.lam) if self.half_xy is None else self.half_xy
+        hy = max(prev[1] / 2, self.phi_deg) if self.half_yaw_deg is None else self.half_yaw_deg
+        return hx, hy
 
 
-POLISH = Level(0.01, 2.8125, 0.02, 2.8125)
-"""The pose polish of :func:`refine_plan` (``polish=POLISH``): 1 cm and 2.8125° steps within
-±2 cm and ±2.8125° of each fine base pose, its objects fixed (for the default fine grid)."""
-DEFAULT_VIA: tuple[Level, ...] = (Level(0.1, 22.5, 0.3, 45.0),)
-"""The default intermediate level: λ = 0.1 m, φ = 22.5° within ±0.3 m and ±45° of the coarse
-plan's poses (tuned on ``bench paper``'s scenes, ``benchmarks/refine.py``: one wide cheap
-look, then a narrow fine one, beats one wide fine look in time and saving)."""
+def polish_level(fine: tuple[float, float]) -> Level:
+    """The pose polish for a fine grid: half its steps, within one fine step of each pose."""
+    return Level(fine[0] / 2, fine[1] / 2, fine[0], fine[1])
+
+
+POLISH = polish_level(DEFAULT_FINE)
+"""The pose polish of :func:`refine_plan` for the default fine grid (``polish=POLISH``):
+6.25 mm and 1.40625° steps within ±12.5 mm and ±2.8125° of each fine base pose, its objects
+fixed."""
+DEFAULT_VIA: tuple[Level, ...] = (
+    Level(0.1, 45.0, 0.2, 90.0),
+    Level(0.05, 11.25),
+    Level(0.025, 5.625),
+)
+"""The default ladder between coarse and fine (see the module docstring)."""
 _TOL = 1e-9
 
 
@@ -231,8 +249,8 @@ def refine_plan(
     scene: Scene,
     coarse: tuple[float, float] = DEFAULT_COARSE,
     fine: tuple[float, float] = DEFAULT_FINE,
-    half_xy: float = DEFAULT_HALF_XY,
-    half_yaw_deg: float = DEFAULT_HALF_YAW_DEG,
+    half_xy: float | None = None,
+    half_yaw_deg: float | None = None,
     via: Sequence[Level] = DEFAULT_VIA,
     polish: Level | None = None,
     method: str = DEFAULT_METHOD,
@@ -246,7 +264,7 @@ def refine_plan(
     threads: int = 0,
     progress: Progress | None = None,
 ) -> RefinedPlan:
-    """Plan on the ``coarse`` grid, then on finer grids around the previous plan's poses.
+    """Plan on the ``coarse`` grid, then on finer grids around the best plan's poses.
 
     Parameters
     ----------
@@ -255,16 +273,18 @@ def refine_plan(
     coarse, fine
         The grids, (λ m, φ degrees); the fine steps must divide the coarse ones.
     half_xy, half_yaw_deg
-        Half-widths of the fine box around each base pose of the previous plan (the last
-        intermediate level's, else the coarse one's): m in x and in y, degrees in yaw.
+        Half-widths of the fine box around each base pose of the best plan so far (and of
+        the last level's, when that differs): m in x and in y, degrees in yaw. None: the
+        cell of the last level's grid (:meth:`Level.halves`).
     via
-        Intermediate levels, each sampled around the previous plan's poses; those that do
-        not fit between ``coarse`` and ``fine`` are skipped (:func:`usable_via`); ``()``:
-        straight from coarse to fine.
+        Intermediate levels, each sampled around the best plan's poses (and the previous
+        level's plan's, when that differs); those that do not fit between ``coarse`` and
+        ``fine`` are skipped (:func:`usable_via`); ``()``: straight from coarse to fine.
     polish
         A last, local stage (the optional pose polish; :data:`POLISH` is a good choice): a
         grid finer than the fine one (its steps must divide the fine steps), sampled within
-        the level's half-widths of each base pose of the fine plan, and there only for the
+        the level's half-widths of each base pose of the fine plan (:func:`polish_level`
+        makes one for any fine grid), and there only for the
         objects that plan grasps from that pose (their grasps may change, the objects may
         not); every earlier plan's poses stay. Kept when no worse. None: no polish.
     method, robot, library, time_limit, cache, object_collisions, margin, seed, threads, progress
@@ -287,10 +307,13 @@ def refine_plan(
     """
     if problems := refine_problems(coarse, fine):
         raise UserInputError(*problems)
-    if not (math.isfinite(half_xy) and half_xy >= 0):
-        raise UserInputError(f"half_xy must be a length >= 0 in m, got {half_xy!r}")
-    if not (math.isfinite(half_yaw_deg) and half_yaw_deg >= 0):
-        raise UserInputError(f"half_yaw_deg must be an angle >= 0, got {half_yaw_deg!r}")
+    for v in (*via, Level(*fine, half_xy, half_yaw_deg)):
+        if v.half_xy is not None and not (math.isfinite(v.half_xy) and v.half_xy >= 0):
+            raise UserInputError(f"half_xy must be a length >= 0 in m, got {v.half_xy!r}")
+        if v.half_yaw_deg is not None and not (
+            math.isfinite(v.half_yaw_deg) and v.half_yaw_deg >= 0
+        ):
+            raise UserInputError(f"half_yaw_deg must be an angle >= 0, got {v.half_yaw_deg!r}")
     if polish is not None and (
         problems := refine_problems(fine, (polish.lam, polish.phi_deg), ("fine", "polish"))
     ):
@@ -336,16 +359,33 @@ def refine_plan(
             total=t1 - t0,
         )
         return RefinedPlan(sp.scene, sp.costs, sp.problem, sp.plan, sp, [], None, fine, seconds)
-    # Every plan so far keeps its own poses in the fine region (they are fine grid poses).
-    keep = plan_region(sp, 0.0, 0.0)
-    prev, vias = sp, []
+    # Each level samples boxes around the best plan so far (and the last level's plan when
+    # that differs), plus every earlier plan's own poses that are poses of its grid.
+    plans, best, last = [sp], sp, sp
+
+    def region_for(level: Level, prev_grid: tuple[float, float]) -> Region:
+        hx, hy = level.halves(prev_grid)
+        region = plan_region(best, hx, hy)
+        if last is not best:
+            region = region | plan_region(last, hx, hy)
+        return region | earlier_poses(plans, level.lam, level.phi_deg)
+
+    def advance(new: ScenePlan) -> None:
+        nonlocal best, last
+        plans.append(new)
+        last = new
+        if not better_or_equal(best.plan, new.plan):
+            best = new
+
+    vias: list[ScenePlan] = []
+    grid = coarse
     for v in usable_via(via, fine, coarse):
-        prev = stage(v.lam, v.phi_deg, plan_region(prev, v.half_xy, v.half_yaw_deg))
-        vias.append(prev)
-        keep = keep | plan_region(prev, 0.0, 0.0)
+        vias.append(stage(v.lam, v.phi_deg, region_for(v, grid)))
+        advance(vias[-1])
+        grid = (v.lam, v.phi_deg)
     t2 = time.perf_counter()
     via_costs = sum(v.costs.seconds.get("total", 0.0) for v in vias)
-    region = plan_region(prev, half_xy, half_yaw_deg) | keep
+    region = region_for(Level(fine[0], fine[1], half_xy, half_yaw_deg), grid)
     t_costs = time.perf_counter()
     out = stage(fine[0], fine[1], region)
     t3 = time.perf_counter()
@@ -368,7 +408,8 @@ def refine_plan(
         # Each base pose of the fine plan moves within the polish box with the objects
         # grasped from it; every earlier plan's poses stay (for every object).
         fine_plan = out
-        region = polish_region(out, polish) | keep | plan_region(out, 0.0, 0.0)
+        plans.append(out)
+        region = polish_region(out, polish) | earlier_poses(plans, polish.lam, polish.phi_deg)
         moved = stage(polish.lam, polish.phi_deg, region)
         if better_or_equal(moved.plan, out.plan):
             out = moved
@@ -388,6 +429,13 @@ def refine_plan(
     )
 
 
+def earlier_poses(plans: Sequence[ScenePlan], lam: float, phi_deg: float) -> Region:
+    """Zero-width boxes at the base poses of ``plans`` that are poses of the grid
+    (λ m, φ degrees), for every object."""
+    poses = [s.base for sp in plans for s in sp.steps]
+    return Region.around([p for p in dict.fromkeys(poses) if on_grid([p], lam, phi_deg)], 0.0, 0.0)
+
+
 def polish_region(sp: ScenePlan, polish: Level) -> Region:
     """Boxes (``polish`` half-widths) around a plan's base poses, each for the scene objects
     the plan grasps from that pose only."""
@@ -395,8 +443,8 @@ def polish_region(sp: ScenePlan, polish: Level) -> Region:
     for s in sp.plan.sequence:
         pose = tuple(float(v) for v in sp.costs.bases[s.base])
         objs.setdefault((pose[0], pose[1], pose[2]), []).append(sp.costs.object_rows[s.object])
-    hy = math.radians(polish.half_yaw_deg)
+    hx, hy = polish.halves((polish.lam, polish.phi_deg))
     return Region(
-        tuple((*c, float(polish.half_xy), hy) for c in objs),
+        tuple((*c, float(hx), math.radians(hy)) for c in objs),
         tuple(tuple(sorted(set(o))) for o in objs.values()),
     )

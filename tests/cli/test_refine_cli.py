@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from tableclear.refine import DEFAULT_FINE
+
 
 def run(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
@@ -39,7 +41,7 @@ def test_plan_refine_reports_both_costs(scene_file: Path) -> None:
     js = run("plan", str(scene_file), "--refine", "--json")
     assert js.returncode == 0, js.stderr
     data = json.loads(js.stdout)["refine"]
-    assert data["fine"]["lambda"] == 0.05 and data["fine"]["phi_deg"] == 11.25
+    assert (data["fine"]["lambda"], data["fine"]["phi_deg"]) == DEFAULT_FINE
     assert data["cost"] <= data["coarse_cost"] + 1e-9
     assert data["saving"] == pytest.approx(data["coarse_cost"] - data["cost"])
 
@@ -55,7 +57,6 @@ def test_plan_refine_reports_both_costs(scene_file: Path) -> None:
         (("--refine", "--fine-lambda", "0.25", "--fine-phi", "45"), "--fine-lambda"),  # same
         (("--fine-lambda", "0.05"), "--fine-lambda"),  # without --refine
         (("--polish",), "--polish"),  # without --refine
-        (("--refine", "--polish", "--fine-lambda", "0.125", "--fine-phi", "22.5"), "--polish"),
     ],
 )
 def test_bad_refine_options_exit_2(scene_file: Path, args: tuple[str, ...], name: str) -> None:

@@ -17,10 +17,13 @@ from tableclear.experiments.paper import scene_seed
 from tableclear.planning import Action, Problem, solve
 from tableclear.reachability.candidates import GridSpec, Region
 from tableclear.refine import (
+    DEFAULT_FINE,
+    DEFAULT_VIA,
     POLISH,
     Level,
     on_grid,
     plan_region,
+    polish_level,
     polish_region,
     refine_plan,
     refine_problems,
@@ -66,20 +69,32 @@ def test_grid_checks() -> None:
 
 @pytest.mark.parametrize("index", [0, 1, 2])
 def test_refined_plan_validates_and_is_never_costlier(index: int) -> None:
-    """Default grids (0.25 m, 45° -> 0.1 m, 22.5° -> 0.05 m, 11.25°) on bench paper scenes."""
+    """Default grids (0.25 m, 45° -> the ladder -> DEFAULT_FINE) on bench paper scenes."""
     scene = random_scene(scene_seed(0, index), 5)
     rp = refine_plan(scene, method="dp")
     assert rp.coarse is not None and not rp.kept_coarse
     check_plan(rp.problem, rp.plan)
     assert rp.plan.optimal
-    assert rp.costs.grid == GridSpec(0.05, math.radians(11.25))
+    assert rp.costs.grid == GridSpec(DEFAULT_FINE[0], math.radians(DEFAULT_FINE[1]))
+    assert [(v.costs.grid.lam, v.costs.grid.phi) for v in rp.via] == [
+        (v.lam, math.radians(v.phi_deg)) for v in DEFAULT_VIA
+    ]
     coarse = rp.coarse.plan
     assert _no_worse(rp.plan.cost, len(rp.plan.sequence), coarse.cost, len(coarse.sequence))
+    earlier = [rp.coarse]
     for v in rp.via:
         assert _no_worse(rp.plan.cost, len(rp.plan.sequence), v.plan.cost, len(v.plan.sequence))
+        # A level holds every earlier plan's poses that are poses of its grid: no worse than
+        # those plans.
+        g = v.costs.grid
+        for e in earlier:
+            if on_grid([s.base for s in e.steps], g.lam, math.degrees(g.phi)):
+                n, ne = len(v.plan.sequence), len(e.plan.sequence)
+                assert _no_worse(v.plan.cost, n, e.plan.cost, ne)
+        earlier.append(v)
     # The coarse plan's poses are fine grid poses, and base poses of the refined problem.
     used = [s.base for s in rp.coarse.steps]
-    assert on_grid(used, 0.05, 11.25)
+    assert on_grid(used, *DEFAULT_FINE)
     for b in used:
         assert np.min(np.abs(rp.costs.bases - np.array(b)).max(axis=1)) < 1e-9
     assert rp.seconds["total"] >= rp.seconds["coarse"] + rp.seconds["fine"] - 1e-9
@@ -185,3 +200,15 @@ def test_polish_moves_poses_with_their_objects_and_is_never_worse() -> None:
         assert earlier.contains(pose)[0] or region.for_object(row).contains(pose)[0]
     with pytest.raises(UserInputError):
         refine_plan(scene, polish=Level(0.03, 2.8125, 0.02, 2.8125))
+
+
+def test_levels_take_the_previous_cell_unless_told() -> None:
+    assert Level(0.05, 11.25).halves((0.1, 45.0)) == (0.05, 22.5)
+    assert Level(0.05, 11.25).halves((0.06, 12.0)) == (0.05, 11.25)  # at least one step
+    assert Level(0.05, 11.25, 0.2, 90.0).halves((0.1, 45.0)) == (0.2, 90.0)
+    assert polish_level((0.05, 11.25)) == Level(0.025, 5.625, 0.05, 11.25)
+    for fine in ((0.05, 11.25), DEFAULT_FINE, (0.125, 22.5)):
+        p = polish_level(fine)
+        assert not refine_problems(fine, (p.lam, p.phi_deg))
+    with pytest.raises(UserInputError, match="half_xy"):
+        refine_plan(random_scene(0, 2), via=[Level(0.05, 11.25, -1.0)])

@@ -48,7 +48,7 @@ from tableclear.planning.solve import DEFAULT_METHOD
 from tableclear.planning.validate import check_plan
 from tableclear.plots import plot_plan
 from tableclear.reachability.cache import NpzCache
-from tableclear.refine import DEFAULT_FINE, POLISH, RefinedPlan, refine_plan, refine_problems
+from tableclear.refine import DEFAULT_FINE, RefinedPlan, polish_level, refine_plan, refine_problems
 from tableclear.scene import load_scene
 
 RefineOpt = Annotated[
@@ -63,8 +63,8 @@ PolishOpt = Annotated[
     bool,
     typer.Option(
         "--polish",
-        help="With --refine: then move each base pose on a 1 cm, 2.8125° grid within ±2 cm, "
-        "±2.8125°, keeping the objects grasped from it.",
+        help="With --refine: then move each base pose on a grid of half the fine steps within "
+        "one fine step, keeping the objects grasped from it.",
     ),
 ]
 FineLambdaOpt = Annotated[
@@ -237,11 +237,6 @@ def plan_command(
     fine = check_refine(refine, lam, phi, fine_lam, fine_phi)
     if polish and not refine:
         raise UserInputError("--polish: only with --refine")
-    if polish and (problems := refine_problems(fine, (POLISH.lam, POLISH.phi_deg))):
-        raise UserInputError(
-            *(f"--polish: its grid ({POLISH.lam:g} m, {POLISH.phi_deg:g}°) must divide the "
-              f"fine grid: {p}" for p in problems)
-        )  # fmt: skip
     rob, lib = robot_and_library(robot, objects)
     sc = load_scene(str(scene), library=lib, robot=rob)
     with MetaProgress(err_console) as progress:
@@ -258,7 +253,13 @@ def plan_command(
             "progress": progress,
         }
         sp: ScenePlan = (
-            refine_plan(sc, coarse=(lam, phi), fine=fine, polish=POLISH if polish else None, **opts)
+            refine_plan(
+                sc,
+                coarse=(lam, phi),
+                fine=fine,
+                polish=polish_level(fine) if polish else None,
+                **opts,
+            )
             if refine
             else plan_scene(sc, lam=lam, phi_deg=phi, **opts)
         )
