@@ -195,11 +195,17 @@ def check_motions(
     width = np.zeros(n)
     for n_obj in np.unique(motions.obj):
         cls = library[scene.objects[int(n_obj)].class_name]
-        for i in np.flatnonzero(motions.obj == n_obj):
-            T_flange[i], half[i] = payload_box(
-                cls, motions.T_object_tcp[i], checker.robot.T_flange_tcp
+        rows = np.flatnonzero(motions.obj == n_obj)
+        # The payload depends on the grasp only: once per distinct grasp of the object.
+        grasps, which = np.unique(
+            motions.T_object_tcp[rows].reshape(len(rows), 16), axis=0, return_inverse=True
+        )
+        for g, T_object_tcp in enumerate(grasps.reshape(-1, 4, 4)):
+            mine = rows[which.ravel() == g]
+            T_flange[mine], half[mine] = payload_box(
+                cls, T_object_tcp, checker.robot.T_flange_tcp
             )
-            width[i] = grasp_width(cls, motions.T_object_tcp[i], library.gripper_stroke)
+            width[mine] = grasp_width(cls, T_object_tcp, library.gripper_stroke)
     res = checker.check(
         motions.T_world_arm,
         motions.q_pre,
