@@ -14,7 +14,7 @@ import os
 import re
 from collections.abc import Iterator
 from pathlib import Path
-from typing import IO, Any, TypeVar
+from typing import IO, Any, ClassVar, TypeVar
 
 import yaml
 from pydantic import BaseModel, ValidationError
@@ -50,6 +50,11 @@ MAX_ALIAS_NODES = 100_000
 
 MAX_INT_DIGITS = 64
 """Longest integer literal accepted (a 64-bit integer has at most 20 digits)."""
+
+MAX_YAML_NODES = 1_000_000
+"""Most nodes (scalars, lists, mappings) in one YAML file. Reading costs per node, not per
+byte: a flat list of 8 million ``0,`` fits in 16 MB and would take minutes; the largest
+scene the object caps allow has about 600,000 nodes."""
 
 
 class BadText(ValueError):
@@ -181,24 +186,43 @@ def read_text(path: str | os.PathLike[str], what: str) -> str:
 # -- YAML ----------------------------------------------------------------------------------
 
 
-class _StrictLoader(yaml.SafeLoader):
-    """SafeLoader with a depth cap, a cap on what aliases add, no cycles, unique keys and
-    sane integers.
+class _StrictResolver(yaml.resolver.Resolver):
+    """PyYAML's resolver plus YAML 1.2 exponent floats (see :data:`EXPONENT_FLOAT`)."""
+
+
+# YAML 1.2 floats: PyYAML (YAML 1.1) reads 1e9 and 1e-3 as strings; they are numbers.
+EXPONENT_FLOAT = re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$")
+"""Floats such as ``1e9`` that YAML 1.1 reads as strings; writers must quote such strings."""
+_StrictResolver.add_implicit_resolver(
+    "tag:yaml.org,2002:float", EXPONENT_FLOAT, list("-+0123456789.")
+)
+
+
+class _Strict(yaml.composer.Composer, yaml.constructor.SafeConstructor, _StrictResolver):
+    """The checks of the strict loaders, over whichever parser gives them events: a depth
+    cap, a cap on nodes and on what aliases add, no cycles, unique keys and sane integers.
 
     Aliases are allowed because PyYAML writes them for data that shares a list (``yaml.dump``
     of two tables with the same size list gives ``&id001`` and ``*id001``); what they expand
     to is counted, so a billion-laughs chain is refused after :data:`MAX_ALIAS_NODES` nodes
     instead of being expanded later by a validator.
+
+    Composing stays in Python (this class) with either parser: libyaml's own composer
+    recurses in C without a depth check, and the checks below must see every event.
     """
 
-    def __init__(self, stream: str) -> None:
-        super().__init__(stream)
+    def __init__(self) -> None:
+        yaml.composer.Composer.__init__(self)
+        yaml.constructor.SafeConstructor.__init__(self)
+        _StrictResolver.__init__(self)
         self._depth = 0
+        self._nodes = 0
+        self._max_nodes = max_yaml_nodes()
         self._alias_nodes = 0
         self._sizes: dict[int, tuple[int, int]] = {}  # id(node) -> (expanded size, height)
 
     def compose_node(self, parent: Any, index: Any) -> Any:
-        event = self.peek_event()  # type: ignore[no-untyped-call]
+        event = self.peek_event()  # type: ignore[attr-defined]
         line = event.start_mark.line + 1
         if isinstance(event, yaml.AliasEvent):
             target = self.anchors.get(event.anchor)
@@ -218,6 +242,9 @@ class _StrictLoader(yaml.SafeLoader):
             if self._depth + height > MAX_DEPTH:
                 raise BadText(f"nested more than {MAX_DEPTH} levels deep (through aliases)", line)
             return node
+        self._nodes += 1
+        if self._nodes > self._max_nodes:
+            raise BadText(_nodes_msg(self._max_nodes), line)
         self._depth += 1
         try:
             if self._depth > MAX_DEPTH:
@@ -262,20 +289,74 @@ class _StrictLoader(yaml.SafeLoader):
 
     def construct_yaml_int(self, node: Any) -> int:
         value = str(node.value)
-        digits = sum(c.isdigit() for c in value)
-        if digits > MAX_INT_DIGITS:
-            raise BadText(_int_msg(digits), node.start_mark.line + 1)
+        if len(value) > MAX_INT_DIGITS:  # count only then: a scalar may be megabytes long
+            digits = sum(map(str.isdigit, value))
+            if digits > MAX_INT_DIGITS:
+                raise BadText(_int_msg(digits), node.start_mark.line + 1)
         result: int = super().construct_yaml_int(node)
         return result
 
+    yaml_constructors: ClassVar[
+        dict[Any, Any]
+    ] = {  # what add_constructor would do (its stub wants a stock loader)
+        **yaml.constructor.SafeConstructor.yaml_constructors,
+        "tag:yaml.org,2002:int": construct_yaml_int,
+    }
 
-_StrictLoader.add_constructor("tag:yaml.org,2002:int", _StrictLoader.construct_yaml_int)
-# YAML 1.2 floats: PyYAML (YAML 1.1) reads 1e9 and 1e-3 as strings; they are numbers.
-EXPONENT_FLOAT = re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$")
-"""Floats such as ``1e9`` that YAML 1.1 reads as strings; writers must quote such strings."""
-_StrictLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", EXPONENT_FLOAT, list("-+0123456789.")
-)
+
+class _StrictLoader(yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser, _Strict):
+    """The strict loader over PyYAML's pure-Python reader, scanner and parser (the fallback:
+    about 4x slower than :class:`_CStrictLoader`, see ``benchmarks/yaml_read.py``)."""
+
+    def __init__(self, stream: str) -> None:
+        yaml.reader.Reader.__init__(self, stream)
+        yaml.scanner.Scanner.__init__(self)
+        yaml.parser.Parser.__init__(self)
+        _Strict.__init__(self)
+
+
+LOADERS: dict[str, type[_Strict]] = {"python": _StrictLoader}
+"""The strict loaders by parser: ``"libyaml"`` (when PyYAML has it) and ``"python"``."""
+
+try:
+    from yaml._yaml import CParser  # what yaml.cyaml re-exports
+except ImportError:  # a PyYAML built without libyaml: the pure-Python parser does it all
+    pass
+else:
+
+    class _CStrictLoader(_Strict, CParser):
+        """The strict loader over libyaml's C scanner and parser (PyYAML's wheels ship it).
+
+        ``_Strict`` comes first so that its Python composer, not CParser's C one, builds
+        the nodes: CParser then only turns text into events.
+        """
+
+        def __init__(self, stream: str) -> None:
+            CParser.__init__(self, stream)
+            _Strict.__init__(self)
+
+    LOADERS["libyaml"] = _CStrictLoader
+
+LOADER: type[_Strict] = LOADERS.get("libyaml", _StrictLoader)
+"""The loader :func:`parse_yaml` uses: libyaml's when there is one."""
+
+
+def max_yaml_nodes() -> int:
+    """The node cap of one YAML file: :data:`MAX_YAML_NODES`, raised in proportion when
+    ``TABLECLEAR_MAX_FILE_MB`` lifts the size caps above the scene's 16 MB."""
+    env = os.environ.get(MAX_FILE_MB_ENV)
+    if not env:
+        return MAX_YAML_NODES
+    scale = max_bytes("scene file") / (MAX_FILE_MB["scene file"] * 1e6)
+    return max(MAX_YAML_NODES, int(MAX_YAML_NODES * scale))
+
+
+def _nodes_msg(cap: int) -> str:
+    return (
+        f"more than {cap:,} YAML nodes (values, lists and mappings); no tableclear file "
+        f"needs that many: split it, or raise the cap with {MAX_FILE_MB_ENV}=<MB> "
+        "(docs/errors.md)"
+    )
 
 
 def _int_msg(digits: int) -> str:
@@ -285,30 +366,43 @@ def _int_msg(digits: int) -> str:
     )
 
 
+_NON_PRINTABLE = yaml.reader.Reader.NON_PRINTABLE
+
+
 def parse_yaml(text: str) -> object:
-    """Parse YAML text with the strict loader; :class:`BadText` on any problem."""
-    loader: _StrictLoader | None = None
+    """Parse YAML text with the strict loader (:data:`LOADER`); :class:`BadText` on any
+    problem."""
+    bad = _NON_PRINTABLE.search(text)  # what PyYAML's reader checks first, libyaml's later
+    if bad is not None:
+        raise BadText(
+            _char_msg(ord(bad.group()), bad.start()), text.count("\n", 0, bad.start()) + 1
+        )
+    loader: _Strict | None = None
     try:
-        loader = _StrictLoader(text)  # its reader refuses control characters at once
+        loader = LOADER(text)  # type: ignore[call-arg]
         return loader.get_single_data()
     except yaml.reader.ReaderError as exc:
         line = text.count("\n", 0, exc.position) + 1
-        raise BadText(
-            f"not valid YAML: character #x{exc.character:04x} at offset {exc.position} is "
-            "not allowed (a binary or control character)",
-            line,
-        ) from None
+        raise BadText(_char_msg(exc.character, exc.position), line) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        raise BadText(
-            f"not valid YAML: {getattr(exc, 'problem', None) or exc}",
-            mark.line + 1 if mark is not None else None,
-        ) from None
+        at = mark.line + 1 if mark is not None else None
+        problem = getattr(exc, "problem", None) or exc
+        if str(problem) == "exceeded maximum nesting depth":  # libyaml's own cap, 1000
+            raise BadText(f"nested more than {MAX_DEPTH} levels deep", at) from None
+        raise BadText(f"not valid YAML: {problem}", at) from None
     except RecursionError:  # belt and braces: the depth cap should come first
         raise BadText(f"nested more than {MAX_DEPTH} levels deep") from None
     finally:
         if loader is not None:
-            loader.dispose()
+            loader.dispose()  # type: ignore[attr-defined]
+
+
+def _char_msg(character: int, position: int) -> str:
+    return (
+        f"not valid YAML: character #x{character:04x} at offset {position} is "
+        "not allowed (a binary or control character)"
+    )
 
 
 def read_yaml(path: str | os.PathLike[str], what: str) -> object:
