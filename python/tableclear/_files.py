@@ -9,6 +9,7 @@ YAML aliases or anchors, no duplicate keys, and no integer longer than
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import re
@@ -51,10 +52,12 @@ MAX_ALIAS_NODES = 100_000
 MAX_INT_DIGITS = 64
 """Longest integer literal accepted (a 64-bit integer has at most 20 digits)."""
 
-MAX_YAML_NODES = 1_000_000
-"""Most nodes (scalars, lists, mappings) in one YAML file. Reading costs per node, not per
-byte: a flat list of 8 million ``0,`` fits in 16 MB and would take minutes; the largest
-scene the object caps allow has about 600,000 nodes."""
+MAX_YAML_NODES = 600_000
+"""Most nodes (scalars, lists, mappings) in one YAML file. Reading costs per node more than
+per byte (about 12 µs a node with libyaml on a slow machine): a flat list of 8 million
+``0,`` fits in 16 MB and would take minutes, while this cap refuses any file within about
+8 s. A scene of 10,000 objects (the object cap) has 160,000 nodes; each table, drop-off
+or obstacle adds 10 to 20."""
 
 
 class BadText(ValueError):
@@ -219,49 +222,60 @@ class _Strict(yaml.composer.Composer, yaml.constructor.SafeConstructor, _StrictR
         self._nodes = 0
         self._max_nodes = max_yaml_nodes()
         self._alias_nodes = 0
-        self._sizes: dict[int, tuple[int, int]] = {}  # id(node) -> (expanded size, height)
+        self._expanded = 0  # nodes so far, counting what aliases expand to
+        self._deepest = 0  # the deepest level reached within the node being composed
+        self._sizes: dict[int, tuple[int, int]] = {}  # id(anchored node) -> (size, height)
 
     def compose_node(self, parent: Any, index: Any) -> Any:
-        event = self.peek_event()  # type: ignore[attr-defined]
-        line = event.start_mark.line + 1
+        # Per node: the depth, the node count, and the running count of nodes including what
+        # aliases expand to (``_expanded``). (expanded size, height) are kept for anchored
+        # nodes only, the ones an alias can name; sizes and heights come from the counters,
+        # so the common node costs a few additions (reading is Python-bound per node).
+        event: Any = self.peek_event()  # type: ignore[attr-defined]
+        mark = event.start_mark  # its line is counted from 0
         if isinstance(event, yaml.AliasEvent):
             target = self.anchors.get(event.anchor)
             if target is not None and id(target) not in self._sizes:
                 raise BadText(
-                    f"YAML alias *{event.anchor} is inside its own anchor (a cycle)", line
+                    f"YAML alias *{event.anchor} is inside its own anchor (a cycle)",
+                    mark.line + 1,
                 )
             node = super().compose_node(parent, index)  # an undefined alias: ComposerError
             size, height = self._sizes[id(node)]
             self._alias_nodes += size
+            self._expanded += size
             if self._alias_nodes > MAX_ALIAS_NODES:
                 raise BadText(
                     f"YAML aliases expand to more than {MAX_ALIAS_NODES:,} nodes (an alias "
                     "bomb?); write the values out",
-                    line,
+                    mark.line + 1,
                 )
             if self._depth + height > MAX_DEPTH:
-                raise BadText(f"nested more than {MAX_DEPTH} levels deep (through aliases)", line)
+                raise BadText(
+                    f"nested more than {MAX_DEPTH} levels deep (through aliases)",
+                    mark.line + 1,
+                )
+            if self._depth + height > self._deepest:
+                self._deepest = self._depth + height
             return node
         self._nodes += 1
         if self._nodes > self._max_nodes:
-            raise BadText(_nodes_msg(self._max_nodes), line)
-        self._depth += 1
+            raise BadText(_nodes_msg(self._max_nodes), mark.line + 1)
+        depth = self._depth = self._depth + 1
+        if depth > MAX_DEPTH:
+            raise BadText(f"nested more than {MAX_DEPTH} levels deep", mark.line + 1)
+        outer_deepest = self._deepest
+        self._deepest = depth
+        before = self._expanded
+        self._expanded += 1
         try:
-            if self._depth > MAX_DEPTH:
-                raise BadText(f"nested more than {MAX_DEPTH} levels deep", line)
             node = super().compose_node(parent, index)
         finally:
-            self._depth -= 1
-        if isinstance(node, yaml.SequenceNode):
-            kids = [self._sizes[id(c)] for c in node.value]
-        elif isinstance(node, yaml.MappingNode):
-            kids = [self._sizes[id(c)] for kv in node.value for c in kv]
-        else:
-            kids = []
-        self._sizes[id(node)] = (
-            1 + sum(k[0] for k in kids),
-            1 + max((k[1] for k in kids), default=0),
-        )
+            self._depth = depth - 1
+        if event.anchor is not None:
+            self._sizes[id(node)] = (self._expanded - before, self._deepest - depth + 1)
+        if outer_deepest > self._deepest:
+            self._deepest = outer_deepest
         return node
 
     def construct_mapping(self, node: Any, deep: bool = False) -> Any:
@@ -378,6 +392,10 @@ def parse_yaml(text: str) -> object:
             _char_msg(ord(bad.group()), bad.start()), text.count("\n", 0, bad.start()) + 1
         )
     loader: _Strict | None = None
+    # The cyclic garbage collector would walk the growing node tree again and again (it
+    # doubles the time of a large scene); parsing makes no cycles, so it waits till the end.
+    gc_was_enabled = gc.isenabled()
+    gc.disable()
     try:
         loader = LOADER(text)  # type: ignore[call-arg]
         return loader.get_single_data()
@@ -394,6 +412,8 @@ def parse_yaml(text: str) -> object:
     except RecursionError:  # belt and braces: the depth cap should come first
         raise BadText(f"nested more than {MAX_DEPTH} levels deep") from None
     finally:
+        if gc_was_enabled:
+            gc.enable()
         if loader is not None:
             loader.dispose()  # type: ignore[attr-defined]
 
