@@ -27,3 +27,16 @@ def pytest_configure(config: object) -> None:
 def private_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """An empty reachability cache for one test, so that it computes rather than reads."""
     monkeypatch.setenv("TABLECLEAR_CACHE_DIR", str(tmp_path / "cache"))
+
+
+@pytest.fixture(params=["libyaml", "python"])
+def yaml_loader(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
+    """Each YAML test twice: over libyaml's C parser and over PyYAML's pure-Python one (the
+    fallback when PyYAML has no libyaml); the name of the loader in use."""
+    from tableclear import _files
+
+    name: str = request.param
+    if name not in _files.LOADERS:
+        pytest.skip("PyYAML was built without libyaml")
+    monkeypatch.setattr(_files, "LOADER", _files.LOADERS[name])
+    return name

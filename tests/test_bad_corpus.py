@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 import tableclear
+from tableclear import _files
 from tableclear.cli import _app
 from tableclear.scene import random_scene
 
@@ -46,14 +47,25 @@ def test_the_corpus_covers_every_kind() -> None:
     assert kinds == {"scene", "problem", "tsplib", "robot", "rig", "detector", "stream"}
 
 
-@pytest.mark.parametrize("name", CORPUS)
+DEFAULT_LOADER = next(k for k, v in _files.LOADERS.items() if v is _files.LOADER)
+# YAML files once per YAML parser (libyaml's, and the pure-Python fallback)
+BY_LOADER = [
+    (n, loader)
+    for n in CORPUS
+    for loader in (_files.LOADERS if n.endswith(".yaml") else [DEFAULT_LOADER])
+]
+
+
+@pytest.mark.parametrize(("name", "loader"), BY_LOADER)
 def test_each_bad_file_exits_2_naming_it(
     name: str,
     tmp_path: Path,
     scene: Path,
     monkeypatch: pytest.MonkeyPatch,
     capsys: pytest.CaptureFixture[str],
+    loader: str,
 ) -> None:
+    monkeypatch.setattr(_files, "LOADER", _files.LOADERS[loader])
     monkeypatch.setenv("COLUMNS", "200")
     monkeypatch.setattr(sys, "argv", ["tableclear", *argv(name, tmp_path, scene)])
     t0 = time.perf_counter()

@@ -32,6 +32,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from tableclear import _files
 from tableclear.errors import UserInputError
 from tableclear.planning import Plan, Problem, solve
 from tableclear.planning.synthetic import table_problem
@@ -281,18 +282,28 @@ def structural_mutations(draw: st.DrawFn, kind: str) -> bytes:
 
 
 def run_reader(kind: str, data: bytes, directory: Path) -> None:
-    """The property: the reader returns, or raises a UserInputError naming the file."""
+    """The property: the reader returns, or raises a UserInputError naming the file; a YAML
+    file is read with each YAML parser (libyaml's and the pure-Python fallback)."""
     k = KINDS[kind]
     path = directory / f"fuzz-{kind}{k.suffix}"
     path.write_bytes(data)
     RUNS[kind] = RUNS.get(kind, 0) + 1
-    t0 = time.perf_counter()
+    loaders = list(_files.LOADERS.values()) if k.syntax == "yaml" else [_files.LOADER]
+    default = _files.LOADER
     try:
-        k.read(path)
-    except UserInputError as exc:
-        assert str(path) in str(exc), f"the message does not name the file: {exc}"
-    elapsed = time.perf_counter() - t0
-    assert elapsed < TIME_LIMIT, f"{kind}: {elapsed:.1f} s on {data[:200]!r}"
+        for loader in loaders:
+            _files.LOADER = loader
+            t0 = time.perf_counter()
+            try:
+                k.read(path)
+            except UserInputError as exc:
+                assert str(path) in str(exc), f"the message does not name the file: {exc}"
+            elapsed = time.perf_counter() - t0
+            assert elapsed < TIME_LIMIT, (
+                f"{kind} ({loader.__name__}): {elapsed:.1f} s on {data[:200]!r}"
+            )
+    finally:
+        _files.LOADER = default
 
 
 @pytest.fixture(scope="module")
