@@ -1,10 +1,15 @@
 """Reading tableclear's YAML and JSON files with errors that name the file, the field and the value.
 
 Every user file goes through this module, which treats its bytes as hostile: a size cap per
-kind of file (``TABLECLEAR_MAX_FILE_MB`` raises it), UTF-8 only, a nesting-depth cap, no
-YAML aliases or anchors, no duplicate keys, and no integer longer than
-:data:`MAX_INT_DIGITS` digits. Each violation is a :class:`UserInputError` naming the file
-(and the line where one is known); see ``docs/errors.md``.
+kind of file (``TABLECLEAR_MAX_FILE_MB`` raises it), UTF-8 only, a nesting-depth cap, a cap
+on the nodes of a YAML file and on what its aliases expand to, no alias cycles, no
+duplicate keys, and no integer longer than :data:`MAX_INT_DIGITS` digits. Each violation
+is a :class:`UserInputError` naming the file (and the line where one is known); see
+``docs/errors.md``.
+
+YAML is parsed by libyaml's C parser, which PyYAML's wheels ship, with PyYAML's
+pure-Python parser as the fallback (:data:`LOADERS`); the checks run in Python over the
+parser's events either way (``benchmarks/yaml_read.py`` times both).
 """
 
 from __future__ import annotations

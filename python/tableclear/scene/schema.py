@@ -446,8 +446,9 @@ def read_scene(path: str | Path) -> Scene:
     """Read a scene file (YAML or JSON) and check its schema; see :func:`load_scene`.
 
     A file with more ``class:`` keys than :func:`max_objects` is refused before it is
-    parsed: pure-Python YAML parsing takes seconds per MB, so a 44 MB scene of 388,361
-    objects would take minutes just to be read.
+    parsed: YAML reading costs about 10 µs a node even over libyaml (the pure-Python
+    fallback, about 50), so a 44 MB scene of 388,361 objects would take a minute just to
+    be read; the reader's node cap bounds the rest (``docs/errors.md``).
     """
     text = read_text(path, "scene file")
     cap = max_objects()
