@@ -1,13 +1,15 @@
 """Time to read YAML through tableclear's strict reader: libyaml's C parser against the
 pure-Python one, on a large valid scene and on hostile files within the caps.
 
-Run ``python benchmarks/yaml_read.py`` (``--runs``, ``--mb``). Each case is parsed by
-``tableclear._files.parse_yaml`` with the ``libyaml`` loader and with the ``python`` loader
-(the baseline, in the same process: what every file went through before); the median of
-``--runs`` runs is printed in s/MB and µs per node, with the ratio. Then the worst cases at
-the caps, libyaml only (the fallback costs the ratio more): the largest scene the object
-cap allows, a file of :data:`~tableclear._files.MAX_YAML_NODES` tiny nodes, 16 MB of strings just
-under that cap, and a 16 MB file of tiny nodes, which the node cap refuses.
+Run ``PYTHONPATH=python python benchmarks/yaml_read.py`` (``--runs``, ``--mb``,
+``--worst-only``). Each case is parsed by ``tableclear._files.parse_yaml`` with the
+``libyaml`` loader and with the ``python`` loader (the baseline, in the same process: the
+parser every file went through before); the median of ``--runs`` runs is printed in s, s/MB
+and µs per node, with the ratio. Then the worst cases at the caps, libyaml only (the
+fallback costs the ratio more), one run each: the largest scene the object cap allows,
+:data:`~tableclear._files.MAX_YAML_NODES` nodes as a flat list, nested as deep as allowed
+and as a mapping, 16 MB of strings just under that cap, and a 16 MB flat list, which the
+node cap refuses.
 """
 
 from __future__ import annotations
