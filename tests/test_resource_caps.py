@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from shapely.geometry import Polygon
 
 from tableclear.cli import _app
 from tableclear.costs.problem import compute_costs
@@ -18,7 +19,7 @@ from tableclear.planning import Problem
 from tableclear.planning.synthetic import table_problem
 from tableclear.reachability.candidates import grid_budget_problem
 from tableclear.robot.model import default_robot
-from tableclear.scene import random_scene
+from tableclear.scene import random_scene, validate
 from tableclear.scene.schema import parse_scene
 from tableclear.scene.schema import read_scene as parse_scene_file
 
@@ -68,14 +69,27 @@ def test_1000_identical_objects_are_checked_fast_with_a_short_report(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == _app.MAX_ERROR_LINES + 1  # was 499,500 lines
     assert err[-1].startswith("error: ... and ") and err[-1].endswith(" more problems")
-    # at most MAX_OVERLAPS_REPORTED per object, the last saying how many were not checked
+    # at most MAX_OVERLAPS_REPORTED per object, the last saying how many more; the scan
+    # stops after MAX_OVERLAPPING_REPORTED objects and says so
     with pytest.raises(UserInputError) as info:
         from tableclear.scene.validate import check_scene
 
         check_scene(parse_scene(data, "m"), "m")
     msgs = info.value.messages
-    assert len(msgs) < 3 * 1000
-    assert "object 'o999' overlaps objects[2] ('o2') (and up to 996 more objects" in msgs[-1]
+    n = validate.MAX_OVERLAPPING_REPORTED
+    assert len(msgs) <= validate.MAX_OVERLAPS_REPORTED * n + 1
+    assert f"object 'o{n}' overlaps objects[2] ('o2') (and {n - 3} more objects)" in msgs[-2]
+    assert f"stopped checking for overlaps after {n} overlapping objects" in msgs[-1]
+
+
+def test_overlap_check_refuses_past_its_pair_budget_before_the_work() -> None:
+    # 400 needles crossing one spot: every pair of bounding boxes meets (79,800 pairs).
+    needles = [Polygon([(-1, -1e-4), (1, -1e-4), (1, 1e-4), (-1, 1e-4)]) for _ in range(400)]
+    with pytest.raises(UserInputError, match="too close together to check for overlaps"):
+        validate.overlapping_pairs(needles, max_pairs=10_000)
+    found = validate.overlapping_pairs(needles, max_reported=5)
+    assert found.stopped and [i for i, _, _ in found] == [1, 2, 3, 4, 5]
+    assert found[-1] == (5, [0, 1, 2], 2)
 
 
 def test_overlaps_are_still_all_found_when_spread_out() -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections import Counter
 
 import numpy as np
+import shapely
 from shapely import STRtree
 from shapely.geometry import MultiPoint, Polygon
 
@@ -18,44 +19,85 @@ REST_TOLERANCE = 0.005
 OVERLAP_AREA = 1e-6
 """Footprint intersection area (m^2) above which two objects overlap."""
 MAX_OVERLAPS_REPORTED = 3
-"""Overlaps reported per object (or table); past it, one line says how many more may."""
+"""Overlaps reported per object (or table); past it, one line says how many more there are."""
+MAX_OVERLAPPING_REPORTED = 50
+"""Objects (or tables) reported as overlapping; past it the check stops and says so."""
+MAX_OVERLAP_PAIRS = 2_000_000
+"""Candidate pairs (bounding boxes that meet) the overlap check may test, about 2 s of work;
+a file with more (thousands of objects stacked in one place) is refused before the work."""
+_CHUNK = 256
+
+
+class Overlaps(list[tuple[int, list[int], int]]):
+    """:func:`overlapping_pairs`' result; ``stopped``: the scan stopped after
+    :data:`MAX_OVERLAPPING_REPORTED` polygons, later ones were not checked."""
+
+    stopped: bool = False
 
 
 def overlapping_pairs(
-    polys: list[Polygon], limit: int = MAX_OVERLAPS_REPORTED
-) -> list[tuple[int, list[int], int]]:
+    polys: list[Polygon],
+    limit: int = MAX_OVERLAPS_REPORTED,
+    max_reported: int = MAX_OVERLAPPING_REPORTED,
+    max_pairs: int = MAX_OVERLAP_PAIRS,
+    what: str = "objects",
+) -> Overlaps:
     """Per polygon ``i`` that overlaps earlier ones: ``(i, up to limit earlier j, more)``,
-    where ``more`` counts the earlier polygons whose bounding boxes meet it and were not
-    checked. A spatial index (STRtree) keeps this near-linear for spread-out polygons; for
-    1,000 copies of one object, the ``limit`` keeps the work and the report small."""
+    ``more`` counting its further overlaps. A spatial index (STRtree) keeps this
+    near-linear for spread-out polygons; the polygons are queried in chunks, the scan stops
+    after ``max_reported`` overlapping polygons (``Overlaps.stopped``), and more than
+    ``max_pairs`` candidate pairs (bounding boxes that meet) is refused with a
+    :class:`UserInputError` before they are tested: a file of thousands of copies of one
+    object costs about what its first ``max_reported`` copies cost."""
+    out = Overlaps()
     if len(polys) < 2:
-        return []
-    tree = STRtree(polys)
-    later, earlier = tree.query(polys, predicate="intersects")
-    keep = earlier < later
-    later, earlier = later[keep], earlier[keep]
-    order = np.lexsort((earlier, later))
-    later, earlier = later[order], earlier[order]
-    out: list[tuple[int, list[int], int]] = []
-    if not len(later):
         return out
-    starts = np.flatnonzero(np.r_[True, later[1:] != later[:-1]])
-    ends = np.r_[starts[1:], len(later)]
-    for a, b in zip(starts.tolist(), ends.tolist(), strict=True):
-        i, k = int(later[a]), a
-        found: list[int] = []
-        while k < b and len(found) < limit:
-            j = int(earlier[k])
-            if polys[i].intersection(polys[j]).area > OVERLAP_AREA:
-                found.append(j)
-            k += 1
-        if found:
-            out.append((i, found, b - k))
+    arr = np.asarray(polys, dtype=object)
+    tree = STRtree(arr)
+    pairs = 0
+    for start in range(0, len(arr), _CHUNK):
+        later, earlier = tree.query(arr[start : start + _CHUNK])
+        later = later + start
+        keep = earlier < later
+        later, earlier = later[keep], earlier[keep]
+        pairs += len(later)
+        if pairs > max_pairs:
+            raise UserInputError(
+                f"the {what} are too close together to check for overlaps: more than "
+                f"{max_pairs:,} pairs of them have touching bounding boxes (by the first "
+                f"{min(start + _CHUNK, len(arr)):,} of {len(arr):,}); spread them out or "
+                "split the scene"
+            )
+        if not len(later):
+            continue
+        hit = shapely.area(shapely.intersection(arr[later], arr[earlier])) > OVERLAP_AREA
+        later, earlier = later[hit], earlier[hit]
+        if not len(later):
+            continue
+        order = np.lexsort((earlier, later))
+        later, earlier = later[order], earlier[order]
+        starts = np.flatnonzero(np.r_[True, later[1:] != later[:-1]])
+        ends = np.r_[starts[1:], len(later)]
+        for a, b in zip(starts.tolist(), ends.tolist(), strict=True):
+            n = min(b - a, limit)
+            out.append((int(later[a]), [int(j) for j in earlier[a : a + n]], int(b - a - n)))
+            if len(out) >= max_reported:
+                out.stopped = True
+                return out
     return out
 
 
+def _stopped(found: Overlaps, what: str, source: str) -> list[str]:
+    if not found.stopped:
+        return []
+    return [
+        f"{source}: {what}: stopped checking for overlaps after {len(found)} overlapping "
+        f"{what}; fix those and check again"
+    ]
+
+
 def _more(n: int, what: str) -> str:
-    return f" (and up to {n} more {what} not checked)" if n else ""
+    return f" (and {n} more {what})" if n else ""
 
 
 def object_footprint(obj: SceneObject, library: ObjectLibrary) -> Polygon:
@@ -120,14 +162,15 @@ def _object_table(
 def _table_problems(scene: Scene, source: str) -> list[str]:
     out = _duplicates([t.id for t in scene.tables], "tables", source)
     polys = [t.polygon() for t in scene.tables]
-    for j, earlier, more in overlapping_pairs(polys):
+    found = overlapping_pairs(polys, what="tables")
+    for j, earlier, more in found:
         for n, i in enumerate(earlier):
             tail = _more(more, "tables") if n == len(earlier) - 1 else ""
             out.append(
                 f"{source}: tables[{j}]: table '{scene.tables[j].id}' overlaps tables[{i}] "
                 f"('{scene.tables[i].id}'); move them apart{tail}"
             )
-    return out
+    return out + _stopped(found, "tables", source)
 
 
 def _object_problems(
@@ -167,7 +210,8 @@ def _object_problems(
                 "move it inside the table's outline"
             )
         known.append((i, obj, fp))
-    for k, earlier, more in overlapping_pairs([fp for _, _, fp in known]):
+    found = overlapping_pairs([fp for _, _, fp in known])
+    for k, earlier, more in found:
         i, obj, _ = known[k]
         for n, e in enumerate(earlier):
             j, other, _ = known[e]
@@ -176,7 +220,7 @@ def _object_problems(
                 f"{source}: objects[{i}]: object '{obj.id}' overlaps objects[{j}] "
                 f"('{other.id}'){tail}"
             )
-    return out
+    return out + _stopped(found, "objects", source)
 
 
 def _blockers(scene: Scene) -> list[tuple[str, Polygon]]:
