@@ -99,7 +99,7 @@ fn chain_fk<'py>(
 #[pyfunction]
 #[pyo3(signature = (origins, axes, prismatic, tip, lower, upper, targets, max_solutions = 8,
     n_seeds = 48, max_iters = 20, tol = 1e-6, min_distance = 1e-3, warm_start = true,
-    redundant_joint = -1, redundant_samples = 8, table_size = 256))]
+    redundant_joint = -1, redundant_samples = 8, table_size = 4096))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn numeric_ik<'py>(
     py: Python<'py>,

@@ -123,7 +123,7 @@ class SerialChain:
         warm_start: bool = True,
         redundant_joint: int | None = None,
         redundant_samples: int = 8,
-        table_size: int = 256,
+        table_size: int = 4096,
     ) -> NumericIkSolutions:
         """Distinct IK solutions within the limits for poses of ``tip_link`` (N, 4, 4).
 

@@ -50,8 +50,7 @@ mod tests;
 
 pub use frames::from_xyz_rpy;
 use frames::{align_z, apply_joint, rotation_error, transpose_rot, wrap};
-pub use seeds::SeedSet;
-use seeds::{radical_inverse, PRIMES};
+pub use seeds::{Nearest, SeedSet};
 
 /// Most movable joints of a chain.
 pub const MAX_DOF: usize = 7;
@@ -120,7 +119,7 @@ impl Default for NumericOptions {
             warm_start: true,
             redundant_joint: 6,
             redundant_samples: 8,
-            table_size: 256,
+            table_size: 4096,
         }
     }
 }
@@ -256,23 +255,6 @@ impl Chain {
         }
     }
 
-    /// `n` deterministic seeds (a Halton set in the seed box) and their tip poses.
-    pub fn seeds(&self, n: usize) -> SeedSet {
-        let q: Vec<[f64; MAX_DOF]> = (0..n.max(1))
-            .map(|k| {
-                let mut s = [0.0; MAX_DOF];
-                for (i, si) in s.iter_mut().enumerate().take(self.dof) {
-                    let (lo, hi) = self.seed_range(i);
-                    // Skip index 0 (all zeros, the corner of the box).
-                    *si = lo + radical_inverse(k + 1, PRIMES[i]) * (hi - lo);
-                }
-                s
-            })
-            .collect();
-        let pose = q.iter().map(|s| self.fk(&s[..self.dof])).collect();
-        SeedSet { q, pose }
-    }
-
     /// The canonical representative of a joint vector, or None if outside the limits.
     fn canonical(&self, q: &[f64; MAX_DOF]) -> Option<[f64; MAX_DOF]> {
         let mut out = *q;
@@ -328,6 +310,7 @@ impl Chain {
         opt: &NumericOptions,
         seeds: &SeedSet,
         warm: Option<&[f64]>,
+        near: &mut Nearest,
         out: &mut [f64],
     ) -> usize {
         let w = Work {
@@ -362,7 +345,6 @@ impl Chain {
         let seven = dof == 7 && opt.redundant_samples > 0;
         // Free iterations: warm start, then the Halton seeds. For 7 joints only until the
         // first solution; 6 joints until all slots are full.
-        let mut tried = 0usize;
         let free_goal = if seven { 1 } else { opt.max_solutions };
         if let Some(wq) = warm {
             q[..dof].copy_from_slice(wq);
@@ -371,21 +353,31 @@ impl Chain {
             }
         }
         // Nearest table entries first, then (for more solutions) the plain Halton order.
-        let mut order = Vec::with_capacity(opt.n_seeds);
-        seeds.nearest(target, opt.n_seeds, &mut order);
-        let halton = 0..opt.n_seeds.min(seeds.q.len());
-        let order_len = order.len();
-        for k in order.iter().copied().chain(halton) {
+        seeds.near(target, opt.n_seeds, near);
+        for i in 0..opt.n_seeds {
             if count >= free_goal {
                 break;
             }
-            tried += 1;
-            if tried > order_len && (seven || order[..order_len].contains(&k)) {
-                continue;
-            }
+            let Some(k) = near.get(i) else {
+                break;
+            };
             q = seeds.q[k];
             if w.solve(&mut q, None) {
                 push(&q, out, &mut count);
+            }
+        }
+        if !seven {
+            for &k in seeds.halton.iter().take(opt.n_seeds) {
+                if count >= free_goal {
+                    break;
+                }
+                if near.order.contains(&k) {
+                    continue;
+                }
+                q = seeds.q[k as usize];
+                if w.solve(&mut q, None) {
+                    push(&q, out, &mut count);
+                }
             }
         }
         if !seven || count == 0 || count >= opt.max_solutions {
@@ -422,7 +414,7 @@ impl Chain {
                 q[r] = v;
                 let mut ok = w.solve(&mut q, Some(r));
                 if !ok {
-                    for &s in order.iter().take(2) {
+                    for s in (0..2).filter_map(|i| near.get(i)) {
                         q = seeds.q[s];
                         q[r] = v;
                         if w.solve(&mut q, Some(r)) {
@@ -452,7 +444,7 @@ impl Chain {
         let per = opt.max_solutions * self.dof;
         assert_eq!(targets.len(), n * 16);
         assert_eq!(q_out.len(), n * per);
-        let seeds = self.seeds(opt.table_size.max(opt.n_seeds));
+        let seeds = self.seed_table(opt.table_size.max(opt.n_seeds));
         if per == 0 {
             counts.fill(0);
             return;
@@ -463,6 +455,7 @@ impl Chain {
             .zip(targets.par_chunks(TASK * 16))
             .for_each(|((qs, cs), ts)| {
                 let mut warm: Option<usize> = None; // index in this task of the last solved
+                let mut near = Nearest::default();
                 for (j, c) in cs.iter_mut().enumerate() {
                     let t = affine_from_4x4(&ts[j * 16..j * 16 + 16]);
                     let (done, rest) = qs.split_at_mut(j * per);
@@ -470,7 +463,7 @@ impl Chain {
                         (true, Some(k)) => Some(&done[k * per..k * per + self.dof]),
                         _ => None,
                     };
-                    let found = self.ik_one(&t, opt, &seeds, w, &mut rest[..per]);
+                    let found = self.ik_one(&t, opt, &seeds, w, &mut near, &mut rest[..per]);
                     *c = found as u32;
                     if found > 0 {
                         warm = Some(j);

@@ -31,14 +31,18 @@ impl Work<'_> {
         let t = c.fk_jacobian(q, &mut jac);
         let mut e = self.error(&t);
         let mut en = norm2(&e);
-        let converged = (self.opt.tol * 1e-3).powi(2);
+        let converged = (self.opt.tol * CONVERGED).powi(2);
         let accept = self.opt.tol * self.opt.tol;
         let mut mu = 1.0f64;
         if let Some(r) = locked {
             jac[r] = [0.0; 6];
         }
         let mut new_jac = [[0.0; 6]; MAX_DOF];
+        #[cfg(test)]
+        prof::bump(0);
         for it in 0..self.opt.max_iters {
+            #[cfg(test)]
+            prof::bump(1);
             if split_ok(&e, converged) {
                 return true;
             }
@@ -49,25 +53,34 @@ impl Work<'_> {
             }
             // (J J^T + lambda I) y = e; dq = J^T y.
             let lambda = mu * 0.5 * en + 1e-12;
-            let mut a = [[0.0; 6]; 6];
-            for col in jac.iter().take(dof) {
-                for r in 0..6 {
-                    for s in 0..=r {
-                        a[r][s] += col[r] * col[s];
+            let Some(mut dq) = damped_step(&jac, dof, &e, lambda) else {
+                return false;
+            };
+            // Joints on a limit that the step pushes further out are dropped and the step
+            // recomputed with the others, until none is (an active set).
+            let mut held = jac;
+            for _ in 0..ROUNDS {
+                let mut any = false;
+                for i in 0..dof {
+                    if held[i] != [0.0; 6]
+                        && ((q[i] <= c.lower[i] && dq[i] < 0.0)
+                            || (q[i] >= c.upper[i] && dq[i] > 0.0))
+                    {
+                        held[i] = [0.0; 6];
+                        any = true;
                     }
                 }
-            }
-            for (r, row) in a.iter_mut().enumerate() {
-                row[r] += lambda;
-            }
-            let mut y = e;
-            if !cholesky_solve(&mut a, &mut y) {
-                return false;
+                if !any {
+                    break;
+                }
+                match damped_step(&held, dof, &e, lambda) {
+                    Some(d) => dq = d,
+                    None => return false,
+                }
             }
             let mut qn = *q;
             for i in 0..dof {
-                let step: f64 = (0..6).map(|r| jac[i][r] * y[r]).sum();
-                qn[i] = (q[i] + step).clamp(c.lower[i], c.upper[i]);
+                qn[i] = (q[i] + dq[i]).clamp(c.lower[i], c.upper[i]);
             }
             let tn = c.fk_jacobian(&qn, &mut new_jac);
             let en_new_e = self.error(&tn);
@@ -90,6 +103,42 @@ impl Work<'_> {
         }
         split_ok(&e, accept)
     }
+}
+
+/// A seed stops once both error parts are within this share of the tolerance (one more
+/// Gauss-Newton step would square the error; the FK re-check uses the full tolerance).
+const CONVERGED: f64 = 1e-1;
+
+const ROUNDS: usize = 3;
+
+/// The damped least-squares step `J^T (J J^T + lambda I)^-1 e` (columns of `jac` per joint).
+#[inline]
+fn damped_step(
+    jac: &[[f64; 6]; MAX_DOF],
+    dof: usize,
+    e: &[f64; 6],
+    lambda: f64,
+) -> Option<[f64; MAX_DOF]> {
+    let mut a = [[0.0; 6]; 6];
+    for col in jac.iter().take(dof) {
+        for r in 0..6 {
+            for s in 0..=r {
+                a[r][s] += col[r] * col[s];
+            }
+        }
+    }
+    for (r, row) in a.iter_mut().enumerate() {
+        row[r] += lambda;
+    }
+    let mut y = *e;
+    if !cholesky_solve(&mut a, &mut y) {
+        return None;
+    }
+    let mut dq = [0.0; MAX_DOF];
+    for i in 0..dof {
+        dq[i] = (0..6).map(|r| jac[i][r] * y[r]).sum();
+    }
+    Some(dq)
 }
 
 /// Steps after which a seed still [`STALL_ERROR2`] (squared error) off is abandoned.
@@ -145,4 +194,17 @@ fn cholesky_solve(a: &mut [[f64; 6]; 6], b: &mut [f64; 6]) -> bool {
         b[i] = s / a[i][i];
     }
     true
+}
+
+/// Counters of the profile test: seeds started and iterations, per thread.
+#[cfg(test)]
+pub(crate) mod prof {
+    use std::cell::Cell;
+    thread_local! { static C: [Cell<u64>; 2] = Default::default(); }
+    pub fn bump(i: usize) {
+        C.with(|c| c[i].set(c[i].get() + 1));
+    }
+    pub fn get() -> [u64; 2] {
+        C.with(|c| [c[0].get(), c[1].get()])
+    }
 }

@@ -142,7 +142,7 @@ fn numeric_ik_panda_round_trip() {
             .collect();
         let t = c.fk(&q);
         let mut out = vec![0.0; 4 * 7];
-        let k = c.ik_one(&t, &opt, &seeds, None, &mut out);
+        let k = c.ik_one(&t, &opt, &seeds, None, &mut Nearest::default(), &mut out);
         if k > 0 {
             solved += 1;
         }
@@ -159,6 +159,26 @@ fn numeric_ik_panda_round_trip() {
 }
 
 #[test]
+fn numeric_sin_cos_matches_libm() {
+    let mut s = 3u64;
+    let mut worst = 0.0f64;
+    for i in 0..200_000 {
+        let scale = [1.0, 4.0, 40.0, 1e4][i % 4];
+        let x = (lcg(&mut s) - 0.5) * 2.0 * scale;
+        let (a, b) = frames::sin_cos(x);
+        let (c, d) = x.sin_cos();
+        worst = worst.max((a - c).abs()).max((b - d).abs());
+    }
+    assert!(worst < 1e-15, "{worst:e}");
+    for x in [0.0, PI / 4.0, PI / 2.0, -PI, 1e6, f64::INFINITY] {
+        let (a, b) = frames::sin_cos(x);
+        let (c, d) = x.sin_cos();
+        assert!(a.to_bits() == c.to_bits() || (a - c).abs() < 1e-15, "{x}");
+        assert!(b.is_nan() && d.is_nan() || (b - d).abs() < 1e-15, "{x}");
+    }
+}
+
+#[test]
 fn numeric_rotation_error_near_half_turn() {
     let a = from_xyz_rpy([0.0; 3], [PI - 1e-9, 0.0, 0.0]);
     let w = rotation_error(&a, &IDENTITY);
@@ -169,4 +189,49 @@ fn numeric_rotation_error_near_half_turn() {
     let b = from_xyz_rpy([0.0; 3], [0.2, 0.3, -0.4]);
     let w = rotation_error(&b, &b);
     assert!(w.iter().all(|x| x.abs() < 1e-15));
+}
+
+/// `cargo test --release --lib numeric_profile -- --ignored --nocapture` (TABLE=size):
+/// time, seeds and iterations per Panda target from random joints, one solution each.
+#[test]
+#[ignore]
+fn numeric_profile_panda() {
+    let c = panda();
+    let opt = NumericOptions {
+        max_solutions: 1,
+        warm_start: false,
+        table_size: std::env::var("TABLE").map_or(4096, |v| v.parse().unwrap()),
+        ..NumericOptions::default()
+    };
+    let mut s = 5u64;
+    let n = 5000;
+    let targets: Vec<Affine> = (0..n)
+        .map(|_| {
+            let q: Vec<f64> = (0..7)
+                .map(|i| c.lower[i] + lcg(&mut s) * (c.upper[i] - c.lower[i]))
+                .collect();
+            c.fk(&q)
+        })
+        .collect();
+    let t0 = std::time::Instant::now();
+    let seeds = c.seeds(opt.table_size);
+    let built = t0.elapsed();
+    let (mut near, mut out, mut solved) = (Nearest::default(), vec![0.0; 7], 0);
+    let before = solve::prof::get();
+    let t0 = std::time::Instant::now();
+    for t in &targets {
+        solved += usize::from(c.ik_one(t, &opt, &seeds, None, &mut near, &mut out) > 0);
+    }
+    let el = t0.elapsed().as_secs_f64();
+    let p = solve::prof::get();
+    let per = |i: usize| (p[i] - before[i]) as f64 / n as f64;
+    println!(
+        "table {} built in {built:?}; {:.2} us/target on one thread; solved {:.2} %; \
+         {:.2} seeds and {:.2} iterations per target",
+        opt.table_size,
+        el * 1e6 / n as f64,
+        solved as f64 * 100.0 / n as f64,
+        per(0),
+        per(1)
+    );
 }
