@@ -8,7 +8,8 @@ ratios against the scalar one.
 
 Then the numerical IK of URDF chains (issue 16, ``robot/urdf.py``; needs yourdfpy): the
 Franka Panda's batch IK in targets/s (median of 5) on targets made from random joint angles
-within the limits, with its success rate, and the UR5e loaded from URDF against the
+within the limits, with its success rate, against the previous default seed table (256) and
+beside the analytic UR kernel in the same process, and the UR5e loaded from URDF against the
 analytic UR kernel: the share of ``--agreement-targets`` random targets (half FK of random
 joints, half random poses in a 1.1 m ball) on which both agree whether the target is
 reachable.
@@ -127,22 +128,44 @@ def numeric(args: argparse.Namespace) -> None:
     rng = np.random.default_rng(args.seed)
     n = args.panda_targets
     targets = panda.fk(rng.uniform(panda.lower, panda.upper, size=(n, 7)))
-    for max_solutions, warm, k in ((1, False, n), (1, True, n), (4, True, n // 10)):
+    rates = {}
+    rows = ((1, False, n, 4096), (1, True, n, 4096), (4, True, n // 10, 4096), (1, False, n, 256))
+    for max_solutions, warm, k, table in rows:
         sub = targets[:k]
 
-        def solve(s: np.ndarray = sub, ms: int = max_solutions, w: bool = warm) -> object:
-            return panda.ik(s, ms, warm_start=w)
+        def solve(
+            s: np.ndarray = sub, ms: int = max_solutions, w: bool = warm, ts: int = table
+        ) -> object:
+            return panda.ik(s, ms, warm_start=w, table_size=ts)
 
         t = median_time(solve, runs=5)
-        sols = panda.ik(sub, max_solutions, warm_start=warm)
+        sols = panda.ik(sub, max_solutions, warm_start=warm, table_size=table)
+        rates[max_solutions, warm, table] = k / t
         print(
-            f"Panda numerical IK, max_solutions={max_solutions}, warm_start={warm}: {k} targets, "
-            f"median of 5: {t * 1e3:.0f} ms -> {k / t:,.0f} targets/s; solved "
-            f"{(sols.count > 0).mean() * 100:.2f} %, {sols.count.mean():.2f} solutions/target"
+            f"Panda numerical IK, max_solutions={max_solutions}, warm_start={warm}, "
+            f"table_size={table}: {k} targets, median of 5: {t * 1e3:.0f} ms -> "
+            f"{k / t:,.0f} targets/s; solved {(sols.count > 0).mean() * 100:.2f} %, "
+            f"{sols.count.mean():.2f} solutions/target"
         )
+    best = rates[1, False, 4096]
+    print(
+        f"default table (4096) against the previous default (256), same process: "
+        f"{best / rates[1, False, 256]:.2f}x"
+    )
+    # The UR kernel beside it: the analytic batch IK on as many targets from random joints.
+    kin = ArmKinematics.of(default_robot())
+    ur_q = rng.uniform(-np.pi, np.pi, size=(n, 6))
+    ur_fk = kin.fk(ur_q)
+    ur_rate = n / median_time(lambda: kin.ik(ur_fk), runs=5)
+    print(
+        f"UR analytic kernel (ArmKinematics.ik, all 8 branches): {n} targets, median of 5 -> "
+        f"{ur_rate:,.0f} targets/s; Panda numerical (one solution) is {ur_rate / best:.0f}x "
+        f"slower"
+    )
+    verdict = "met" if best >= 200_000 else f"not met ({200_000 / best:.1f}x short)"
+    print(f"issue 16 target, 200,000 Panda targets/s: {verdict}")
 
     ur = load_urdf_chain(data / "ur5e.urdf", "base_link", "tool0")
-    kin = ArmKinematics.of(default_robot())
     n = args.agreement_targets
     ur_t = np.tile(np.eye(4), (n, 1, 1))
     ur_t[: n // 2] = ur.fk(rng.uniform(ur.lower, ur.upper, size=(n // 2, 6)))

@@ -70,7 +70,9 @@ pub(super) fn sin_cos(x: f64) -> (f64, f64) {
     // fdlibm's pi/2 in two parts: the first has 33 bits, so k * PIO2_1 is exact here.
     const PIO2_1: f64 = 1.570_796_326_734_125_6;
     const PIO2_1T: f64 = 6.077_100_506_506_192e-11;
-    let k = (x * std::f64::consts::FRAC_2_PI).round();
+    // Round to nearest by the 1.5 * 2^52 trick (no libm call; |x| < 1e5 here).
+    const ROUND: f64 = 6_755_399_441_055_744.0;
+    let k = (x * std::f64::consts::FRAC_2_PI + ROUND) - ROUND;
     let r = (x - k * PIO2_1) - k * PIO2_1T;
     let r2 = r * r;
     // 1/n! for the odd and even terms.

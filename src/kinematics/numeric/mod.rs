@@ -11,16 +11,21 @@
 //! `(J J^T + lambda I) y = e`, `dq = J^T y` (a 6x6 Cholesky for 6 and 7 joints alike; for 7
 //! joints it is the damped minimum-norm step), with `lambda = mu E + 1e-12`, `E = |e|^2 / 2`
 //! (Sugihara's damping, so the iteration becomes Gauss-Newton, quadratic, near a solution).
-//! A step that does not lower `E` is refused and `mu` raised. After every step the joints
-//! are clamped into their limits. A seed is abandoned after `max_iters` iterations, when
-//! `mu` explodes, or when it is still more than ~3 cm / 30 mrad off after 8 steps (a local
-//! minimum or a limit: converging seeds are quadratic by then).
+//! A step that does not lower `E` is refused and `mu` raised (it starts at 0.01). Joints on
+//! a limit that the step pushes further out are dropped from the step, which is recomputed
+//! with the others (an active set); after every step the joints are clamped into their
+//! limits. A seed stops once both error parts are within 0.1 of the tolerance, and is
+//! abandoned after `max_iters` iterations, when `mu` explodes, or when it is still more than
+//! ~3 cm / 30 mrad off after 6 steps (a local minimum or a limit: converging seeds are
+//! quadratic by then).
 //!
 //! Seeds are deterministic: optionally the first solution of the previous target of the same
 //! task (a fixed block of [`TASK`] targets, so the result does not depend on the thread
 //! count), then the `n_seeds` entries of a table of `table_size` Halton configurations (in
-//! the joint box; ranges wider than 2 pi are seeded in [-pi, pi]) whose tip poses, computed
-//! once per batch, are nearest the target's, nearest first.
+//! the joint box; ranges wider than 2 pi are seeded in [-pi, pi]) whose tip poses are nearest
+//! the target's, nearest first. The table is sorted by the cells of a grid over its tip
+//! positions; a target's candidates are the entries of its cell and the neighbouring ones
+//! (more rings until there are `n_seeds`), handed out lazily. Tables are cached per chain.
 //!
 //! For 6 joints the seeds run until `max_solutions` distinct solutions are found (after the
 //! nearest seeds, the table in Halton order, for branches far from the target's pose). For 7

@@ -33,7 +33,7 @@ impl Work<'_> {
         let mut en = norm2(&e);
         let converged = (self.opt.tol * CONVERGED).powi(2);
         let accept = self.opt.tol * self.opt.tol;
-        let mut mu = 1.0f64;
+        let mut mu = MU0;
         if let Some(r) = locked {
             jac[r] = [0.0; 6];
         }
@@ -53,7 +53,7 @@ impl Work<'_> {
             }
             // (J J^T + lambda I) y = e; dq = J^T y.
             let lambda = mu * 0.5 * en + 1e-12;
-            let Some(mut dq) = damped_step(&jac, dof, &e, lambda) else {
+            let Some(mut dq) = damped_step(&jac, &e, lambda) else {
                 return false;
             };
             // Joints on a limit that the step pushes further out are dropped and the step
@@ -73,7 +73,7 @@ impl Work<'_> {
                 if !any {
                     break;
                 }
-                match damped_step(&held, dof, &e, lambda) {
+                match damped_step(&held, &e, lambda) {
                     Some(d) => dq = d,
                     None => return false,
                 }
@@ -111,18 +111,14 @@ const CONVERGED: f64 = 1e-1;
 
 const ROUNDS: usize = 3;
 
-/// The damped least-squares step `J^T (J J^T + lambda I)^-1 e` (columns of `jac` per joint).
-#[inline]
-fn damped_step(
-    jac: &[[f64; 6]; MAX_DOF],
-    dof: usize,
-    e: &[f64; 6],
-    lambda: f64,
-) -> Option<[f64; MAX_DOF]> {
+/// The damped least-squares step `J^T (J J^T + lambda I)^-1 e` (columns of `jac` per joint;
+/// unused columns are zero, so all `MAX_DOF` are summed and the loops have fixed bounds).
+#[inline(always)]
+fn damped_step(jac: &[[f64; 6]; MAX_DOF], e: &[f64; 6], lambda: f64) -> Option<[f64; MAX_DOF]> {
     let mut a = [[0.0; 6]; 6];
-    for col in jac.iter().take(dof) {
+    for col in jac {
         for r in 0..6 {
-            for s in 0..=r {
+            for s in 0..6 {
                 a[r][s] += col[r] * col[s];
             }
         }
@@ -134,15 +130,17 @@ fn damped_step(
     if !cholesky_solve(&mut a, &mut y) {
         return None;
     }
-    let mut dq = [0.0; MAX_DOF];
-    for i in 0..dof {
-        dq[i] = (0..6).map(|r| jac[i][r] * y[r]).sum();
-    }
-    Some(dq)
+    Some(std::array::from_fn(|i| {
+        let c = &jac[i];
+        c[0] * y[0] + c[1] * y[1] + c[2] * y[2] + c[3] * y[3] + c[4] * y[4] + c[5] * y[5]
+    }))
 }
 
+/// The first damping factor (0.01: fewer refused steps than 1 on the Panda profile).
+const MU0: f64 = 0.01;
+
 /// Steps after which a seed still [`STALL_ERROR2`] (squared error) off is abandoned.
-const STALL_AFTER: usize = 8;
+const STALL_AFTER: usize = 6;
 const STALL_ERROR2: f64 = 1e-3;
 
 #[inline]
@@ -161,6 +159,7 @@ fn split_ok(e: &[f64; 6], tol2: f64) -> bool {
 #[inline]
 #[allow(clippy::needless_range_loop)] // index loops read as the textbook algorithm
 fn cholesky_solve(a: &mut [[f64; 6]; 6], b: &mut [f64; 6]) -> bool {
+    let mut inv = [0.0; 6];
     for j in 0..6 {
         let mut d = a[j][j];
         for k in 0..j {
@@ -169,14 +168,13 @@ fn cholesky_solve(a: &mut [[f64; 6]; 6], b: &mut [f64; 6]) -> bool {
         if d.is_nan() || d <= 0.0 {
             return false;
         }
-        let d = d.sqrt();
-        a[j][j] = d;
+        inv[j] = 1.0 / d.sqrt();
         for i in j + 1..6 {
             let mut s = a[i][j];
             for k in 0..j {
                 s -= a[i][k] * a[j][k];
             }
-            a[i][j] = s / d;
+            a[i][j] = s * inv[j];
         }
     }
     for i in 0..6 {
@@ -184,14 +182,14 @@ fn cholesky_solve(a: &mut [[f64; 6]; 6], b: &mut [f64; 6]) -> bool {
         for k in 0..i {
             s -= a[i][k] * b[k];
         }
-        b[i] = s / a[i][i];
+        b[i] = s * inv[i];
     }
     for i in (0..6).rev() {
         let mut s = b[i];
         for k in i + 1..6 {
             s -= a[k][i] * b[k];
         }
-        b[i] = s / a[i][i];
+        b[i] = s * inv[i];
     }
     true
 }

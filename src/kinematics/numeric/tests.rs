@@ -218,15 +218,19 @@ fn numeric_profile_panda() {
     let built = t0.elapsed();
     let (mut near, mut out, mut solved) = (Nearest::default(), vec![0.0; 7], 0);
     let before = solve::prof::get();
-    let t0 = std::time::Instant::now();
-    for t in &targets {
-        solved += usize::from(c.ik_one(t, &opt, &seeds, None, &mut near, &mut out) > 0);
+    let mut el = f64::INFINITY; // the fastest of 5 passes (the machine is shared)
+    for pass in 0..5 {
+        let t0 = std::time::Instant::now();
+        for t in &targets {
+            let k = c.ik_one(t, &opt, &seeds, None, &mut near, &mut out);
+            solved += usize::from(pass == 0 && k > 0);
+        }
+        el = el.min(t0.elapsed().as_secs_f64());
     }
-    let el = t0.elapsed().as_secs_f64();
     let p = solve::prof::get();
-    let per = |i: usize| (p[i] - before[i]) as f64 / n as f64;
+    let per = |i: usize| (p[i] - before[i]) as f64 / (5 * n) as f64;
     println!(
-        "table {} built in {built:?}; {:.2} us/target on one thread; solved {:.2} %; \
+        "table {} built in {built:?}; {:.2} us/target on one thread (best of 5); solved {:.2} %; \
          {:.2} seeds and {:.2} iterations per target",
         opt.table_size,
         el * 1e6 / n as f64,
