@@ -121,7 +121,7 @@ impl SeedSet {
 
     /// Pose distance of entry `k` to `target`: squared position plus weighted rotation.
     #[inline]
-    fn distance(&self, k: usize, target: &Affine) -> f64 {
+    pub(super) fn distance(&self, k: usize, target: &Affine) -> f64 {
         let p = &self.pose[k];
         let mut dp = 0.0;
         let mut dr = 0.0;

@@ -3,6 +3,7 @@
 use super::*;
 use crate::kinematics::{forward, lcg, UrDh};
 use std::f64::consts::FRAC_PI_2;
+use std::sync::Arc;
 
 /// The Franka Panda (franka_description, Apache-2.0): link0 to the hand TCP.
 pub(crate) fn panda() -> Chain {
@@ -238,4 +239,37 @@ fn numeric_profile_panda() {
         per(0),
         per(1)
     );
+}
+
+#[test]
+fn numeric_seed_grid_hands_out_nearest_first_and_is_cached() {
+    let c = panda();
+    let table = c.seed_table(1024);
+    assert!(Arc::ptr_eq(&table, &c.seed_table(1024)));
+    let mut near = Nearest::default();
+    let mut s = 9u64;
+    for far in [false, true] {
+        for _ in 0..50 {
+            let q: Vec<f64> = (0..7)
+                .map(|i| c.lower[i] + lcg(&mut s) * (c.upper[i] - c.lower[i]))
+                .collect();
+            let mut t = c.fk(&q);
+            if far {
+                t[0][3] += 10.0; // outside the grid: the rings grow until there are enough
+            }
+            table.near(&t, 48, &mut near);
+            let got: Vec<usize> = (0..48).map_while(|i| near.get(i)).collect();
+            assert_eq!(got.len(), 48);
+            let d: Vec<f64> = got.iter().map(|&k| table.distance(k, &t)).collect();
+            assert!(d.windows(2).all(|w| w[0] <= w[1]), "{d:?}");
+            let mut u = got.clone();
+            u.sort_unstable();
+            u.dedup();
+            assert_eq!(u.len(), 48);
+        }
+    }
+    // Every Halton index maps to one table entry.
+    let mut h = table.halton.clone();
+    h.sort_unstable();
+    assert!(h.iter().enumerate().all(|(i, &k)| k as usize == i));
 }
