@@ -11,16 +11,21 @@
 //! `(J J^T + lambda I) y = e`, `dq = J^T y` (a 6x6 Cholesky for 6 and 7 joints alike; for 7
 //! joints it is the damped minimum-norm step), with `lambda = mu E + 1e-12`, `E = |e|^2 / 2`
 //! (Sugihara's damping, so the iteration becomes Gauss-Newton, quadratic, near a solution).
-//! A step that does not lower `E` is refused and `mu` raised. After every step the joints
-//! are clamped into their limits. A seed is abandoned after `max_iters` iterations, when
-//! `mu` explodes, or when it is still more than ~3 cm / 30 mrad off after 8 steps (a local
-//! minimum or a limit: converging seeds are quadratic by then).
+//! A step that does not lower `E` is refused and `mu` raised (it starts at 0.01). Joints on
+//! a limit that the step pushes further out are dropped from the step, which is recomputed
+//! with the others (an active set); after every step the joints are clamped into their
+//! limits. A seed stops once both error parts are within 0.1 of the tolerance, and is
+//! abandoned after `max_iters` iterations, when `mu` explodes, or when it is still more than
+//! ~3 cm / 30 mrad off after 6 steps (a local minimum or a limit: converging seeds are
+//! quadratic by then).
 //!
 //! Seeds are deterministic: optionally the first solution of the previous target of the same
 //! task (a fixed block of [`TASK`] targets, so the result does not depend on the thread
 //! count), then the `n_seeds` entries of a table of `table_size` Halton configurations (in
-//! the joint box; ranges wider than 2 pi are seeded in [-pi, pi]) whose tip poses, computed
-//! once per batch, are nearest the target's, nearest first.
+//! the joint box; ranges wider than 2 pi are seeded in [-pi, pi]) whose tip poses are nearest
+//! the target's, nearest first. The table is sorted by the cells of a grid over its tip
+//! positions; a target's candidates are the entries of its cell and the neighbouring ones
+//! (more rings until there are `n_seeds`), handed out lazily. Tables are cached per chain.
 //!
 //! For 6 joints the seeds run until `max_solutions` distinct solutions are found (after the
 //! nearest seeds, the table in Halton order, for branches far from the target's pose). For 7
@@ -50,8 +55,7 @@ mod tests;
 
 pub use frames::from_xyz_rpy;
 use frames::{align_z, apply_joint, rotation_error, transpose_rot, wrap};
-pub use seeds::SeedSet;
-use seeds::{radical_inverse, PRIMES};
+pub use seeds::{Nearest, SeedSet};
 
 /// Most movable joints of a chain.
 pub const MAX_DOF: usize = 7;
@@ -120,7 +124,7 @@ impl Default for NumericOptions {
             warm_start: true,
             redundant_joint: 6,
             redundant_samples: 8,
-            table_size: 256,
+            table_size: 4096,
         }
     }
 }
@@ -256,23 +260,6 @@ impl Chain {
         }
     }
 
-    /// `n` deterministic seeds (a Halton set in the seed box) and their tip poses.
-    pub fn seeds(&self, n: usize) -> SeedSet {
-        let q: Vec<[f64; MAX_DOF]> = (0..n.max(1))
-            .map(|k| {
-                let mut s = [0.0; MAX_DOF];
-                for (i, si) in s.iter_mut().enumerate().take(self.dof) {
-                    let (lo, hi) = self.seed_range(i);
-                    // Skip index 0 (all zeros, the corner of the box).
-                    *si = lo + radical_inverse(k + 1, PRIMES[i]) * (hi - lo);
-                }
-                s
-            })
-            .collect();
-        let pose = q.iter().map(|s| self.fk(&s[..self.dof])).collect();
-        SeedSet { q, pose }
-    }
-
     /// The canonical representative of a joint vector, or None if outside the limits.
     fn canonical(&self, q: &[f64; MAX_DOF]) -> Option<[f64; MAX_DOF]> {
         let mut out = *q;
@@ -328,6 +315,7 @@ impl Chain {
         opt: &NumericOptions,
         seeds: &SeedSet,
         warm: Option<&[f64]>,
+        near: &mut Nearest,
         out: &mut [f64],
     ) -> usize {
         let w = Work {
@@ -362,7 +350,6 @@ impl Chain {
         let seven = dof == 7 && opt.redundant_samples > 0;
         // Free iterations: warm start, then the Halton seeds. For 7 joints only until the
         // first solution; 6 joints until all slots are full.
-        let mut tried = 0usize;
         let free_goal = if seven { 1 } else { opt.max_solutions };
         if let Some(wq) = warm {
             q[..dof].copy_from_slice(wq);
@@ -371,21 +358,31 @@ impl Chain {
             }
         }
         // Nearest table entries first, then (for more solutions) the plain Halton order.
-        let mut order = Vec::with_capacity(opt.n_seeds);
-        seeds.nearest(target, opt.n_seeds, &mut order);
-        let halton = 0..opt.n_seeds.min(seeds.q.len());
-        let order_len = order.len();
-        for k in order.iter().copied().chain(halton) {
+        seeds.near(target, opt.n_seeds, near);
+        for i in 0..opt.n_seeds {
             if count >= free_goal {
                 break;
             }
-            tried += 1;
-            if tried > order_len && (seven || order[..order_len].contains(&k)) {
-                continue;
-            }
+            let Some(k) = near.get(i) else {
+                break;
+            };
             q = seeds.q[k];
             if w.solve(&mut q, None) {
                 push(&q, out, &mut count);
+            }
+        }
+        if !seven {
+            for &k in seeds.halton.iter().take(opt.n_seeds) {
+                if count >= free_goal {
+                    break;
+                }
+                if near.order.contains(&k) {
+                    continue;
+                }
+                q = seeds.q[k as usize];
+                if w.solve(&mut q, None) {
+                    push(&q, out, &mut count);
+                }
             }
         }
         if !seven || count == 0 || count >= opt.max_solutions {
@@ -422,7 +419,7 @@ impl Chain {
                 q[r] = v;
                 let mut ok = w.solve(&mut q, Some(r));
                 if !ok {
-                    for &s in order.iter().take(2) {
+                    for s in (0..2).filter_map(|i| near.get(i)) {
                         q = seeds.q[s];
                         q[r] = v;
                         if w.solve(&mut q, Some(r)) {
@@ -452,7 +449,7 @@ impl Chain {
         let per = opt.max_solutions * self.dof;
         assert_eq!(targets.len(), n * 16);
         assert_eq!(q_out.len(), n * per);
-        let seeds = self.seeds(opt.table_size.max(opt.n_seeds));
+        let seeds = self.seed_table(opt.table_size.max(opt.n_seeds));
         if per == 0 {
             counts.fill(0);
             return;
@@ -463,6 +460,7 @@ impl Chain {
             .zip(targets.par_chunks(TASK * 16))
             .for_each(|((qs, cs), ts)| {
                 let mut warm: Option<usize> = None; // index in this task of the last solved
+                let mut near = Nearest::default();
                 for (j, c) in cs.iter_mut().enumerate() {
                     let t = affine_from_4x4(&ts[j * 16..j * 16 + 16]);
                     let (done, rest) = qs.split_at_mut(j * per);
@@ -470,7 +468,7 @@ impl Chain {
                         (true, Some(k)) => Some(&done[k * per..k * per + self.dof]),
                         _ => None,
                     };
-                    let found = self.ik_one(&t, opt, &seeds, w, &mut rest[..per]);
+                    let found = self.ik_one(&t, opt, &seeds, w, &mut near, &mut rest[..per]);
                     *c = found as u32;
                     if found > 0 {
                         warm = Some(j);
