@@ -16,7 +16,12 @@ from shapely.geometry import Polygon
 from tableclear.costs.problem import compute_costs, problem_dict
 from tableclear.geometry import invert, planar_matrix
 from tableclear.reachability import NpzCache
-from tableclear.reachability.candidates import CandidateEvaluator, GridSpec, grasp_candidates
+from tableclear.reachability.candidates import (
+    CandidateEvaluator,
+    GridSpec,
+    Region,
+    grasp_candidates,
+)
 from tableclear.reachability.collision import dh_frames
 from tableclear.robot import ArmKinematics, default_robot
 from tableclear.scene import (
@@ -170,6 +175,31 @@ def test_cache_hit_returns_identical_data(tmp_path: Path) -> None:
     # A different λ is a different key: a miss, not a stale hit.
     grasp_candidates(rob, scene.table, GridSpec(0.25, np.radians(45)), Ts[:1], cache)
     assert cache.misses == len(Ts) + 1
+
+
+def test_per_grasp_regions_in_one_batch_equal_each_region_alone(tmp_path: Path) -> None:
+    """``regions=`` (one region per grasp, one evaluator over their union) gives each grasp
+    exactly its candidates with its own region evaluated alone, swept, and caches them
+    under that region's key."""
+    scene = random_scene(1)
+    lib, rob = default_library(), default_robot()
+    grid = GridSpec(0.05, np.radians(11.25))
+    Ts = [
+        o.T_world_object @ g.T_object_tcp for o in scene.objects for g in lib[o.class_name].grasps
+    ][:6]
+    bases = compute_costs(scene, robot=rob, library=lib).bases  # poses that reach objects
+    regions = [Region.around(bases[k % 3 :: 3][:4], 0.1, 0.4) for k in range(len(Ts))]
+    cache = NpzCache(tmp_path / "c")
+    batch = grasp_candidates(rob, scene.table, grid, Ts, cache, sweep=True, regions=regions)
+    assert cache.misses == len(Ts)
+    assert sum(len(c.index) for c in batch) > 0
+    for T, r, got in zip(Ts, regions, batch, strict=True):
+        (alone,) = grasp_candidates(rob, scene.table, grid, [T], None, sweep=True, region=r)
+        for k, v in alone.to_arrays().items():
+            np.testing.assert_array_equal(v, got.to_arrays()[k])
+        (hit,) = grasp_candidates(rob, scene.table, grid, [T], cache, sweep=True, region=r)
+        np.testing.assert_array_equal(hit.index, got.index)
+    assert cache.hits == len(Ts)
 
 
 def test_prefilter_drops_no_reachable_grid_pose() -> None:

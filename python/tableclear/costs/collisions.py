@@ -202,9 +202,7 @@ def check_motions(
         )
         for g, T_object_tcp in enumerate(grasps.reshape(-1, 4, 4)):
             mine = rows[which.ravel() == g]
-            T_flange[mine], half[mine] = payload_box(
-                cls, T_object_tcp, checker.robot.T_flange_tcp
-            )
+            T_flange[mine], half[mine] = payload_box(cls, T_object_tcp, checker.robot.T_flange_tcp)
             width[mine] = grasp_width(cls, T_object_tcp, library.gripper_stroke)
     res = checker.check(
         motions.T_world_arm,

@@ -143,33 +143,30 @@ def reachability_stage(
             T_world_tcps.append(obj.T_world_object @ g.T_object_tcp)
             payloads.append(grasp_payload(cls, g.T_object_tcp, robot, library.gripper_stroke))
             on.append(int(table_of[n]))
-    # Per-box objects: each object's grasps are evaluated in its own part of the region.
-    parts = (
+    # Per-box objects: each object's grasps are evaluated in its own part of the region,
+    # all in one batch per table.
+    parts: list[Region] | None = (
         [region.for_object(n) for n, _ in owners]
         if region is not None and region.objects is not None
-        else [region] * len(owners)
+        else None
     )
-    cands: list[GraspCandidates | None] = [None] * len(owners)
-    for part in dict.fromkeys(parts):
-        mine = [i for i, p in enumerate(parts) if p == part]
-        if part is not None and not part.boxes:
-            for i in mine:
-                cands[i] = GraspCandidates.empty()
-            continue
-        got = grasp_candidates_on_tables(
-            robot,
-            scene.tables,
-            [on[i] for i in mine],
-            grid,
-            [T_world_tcps[i] for i in mine],
-            cache,
-            sweep=sweep,
-            payloads=[payloads[i] for i in mine],
-            region=part,
-        )
-        for i, c in zip(mine, got, strict=True):
-            cands[i] = c
-    return _Reach(owners, T_world_tcps, [c for c in cands if c is not None], table_of)
+    cands: list[GraspCandidates] = [GraspCandidates.empty() for _ in owners]
+    live = [i for i in range(len(owners)) if parts is None or parts[i].boxes]
+    got = grasp_candidates_on_tables(
+        robot,
+        scene.tables,
+        [on[i] for i in live],
+        grid,
+        [T_world_tcps[i] for i in live],
+        cache,
+        sweep=sweep,
+        payloads=[payloads[i] for i in live],
+        region=region if parts is None else None,
+        regions=None if parts is None else [parts[i] for i in live],
+    )
+    for i, c in zip(live, got, strict=True):
+        cands[i] = c
+    return _Reach(owners, T_world_tcps, cands, table_of)
 
 
 def filter_stage(

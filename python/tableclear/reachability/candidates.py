@@ -26,6 +26,7 @@ makes the K×K navigation matrix cheap; the batch IK makes direct evaluation fas
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -260,8 +261,11 @@ class CandidateEvaluator:
         )
 
     # -- stage 1: grid poses near the grasp, footprint clear of the table -------------------
-    def prefilter(self, T_world_tcp: FloatArray) -> IntArray:
-        """Grid indices (M, 3) within the exact reach bound of a grasp, footprint off the table."""
+    def prefilter(
+        self, T_world_tcp: FloatArray, allowed: npt.NDArray[np.bool_] | None = None
+    ) -> IntArray:
+        """Grid indices (M, 3) within the exact reach bound of a grasp, footprint off the table;
+        ``allowed`` (one per region pose) restricts the region's poses further."""
         g, dh = self.grid, self.robot.arm.dh
         T_world_flange = T_world_tcp @ self.T_tcp_flange
         p05 = T_world_flange[:3, 3] - dh.d6 * T_world_flange[:3, 2]
@@ -271,6 +275,8 @@ class CandidateEvaluator:
             # The region's poses within the same disk: the same set as below, intersected.
             ri = self.region_idx
             near = np.hypot(ri[:, 0] * g.lam - p05[0], ri[:, 1] * g.lam - p05[1]) <= r
+            if allowed is not None:
+                near &= allowed
             idx = ri[near]
             region_hit = self._region_footprint_hit()[near]
         else:
@@ -322,12 +328,28 @@ class CandidateEvaluator:
 
     # -- stage 2..4 -------------------------------------------------------------------------
     def evaluate(
-        self, T_world_tcps: list[FloatArray], payloads: list[Payload] | None = None
+        self,
+        T_world_tcps: list[FloatArray],
+        payloads: list[Payload] | None = None,
+        regions: Sequence[Region] | None = None,
     ) -> list[GraspCandidates]:
         """Candidates of several grasp poses, with one batch IK call per stage; ``payloads``
-        (one per grasp pose) make the sweep exact: closed fingers and the carried object."""
+        (one per grasp pose) make the sweep exact: closed fingers and the carried object;
+        ``regions`` (one per grasp pose, each within the evaluator's region) restrict each
+        grasp to its own part of the region, in the same batch."""
         self._payloads = payloads
-        idx_list = [self.prefilter(T) for T in T_world_tcps]
+        if regions is None:
+            idx_list = [self.prefilter(T) for T in T_world_tcps]
+        else:
+            assert self.region_idx is not None, "per-grasp regions need a region"
+            ri = self.region_idx
+            poses = self.grid.pose(ri[:, 0], ri[:, 1], ri[:, 2])
+            masks: dict[Region, npt.NDArray[np.bool_]] = {}
+            idx_list = []
+            for T, part in zip(T_world_tcps, regions, strict=True):
+                if part not in masks:
+                    masks[part] = part.contains(poses)
+                idx_list.append(self.prefilter(T, masks[part]))
         owner = np.concatenate(
             [np.full(len(ix), i, dtype=np.int64) for i, ix in enumerate(idx_list)]
         )
@@ -509,6 +531,7 @@ def grasp_candidates(
     sweep: bool = False,
     payloads: list[Payload] | None = None,
     region: Region | None = None,
+    regions: Sequence[Region] | None = None,
 ) -> list[GraspCandidates]:
     """Candidates of every grasp pose, from the cache where possible, else computed together.
 
@@ -527,13 +550,18 @@ def grasp_candidates(
         With ``sweep``: per grasp pose, what it carries (closed fingers, the object's box).
     region
         Only grid poses in this region are candidates (None: the whole grid).
+    regions
+        Instead of ``region``: one region per grasp pose (each grasp's candidates are those
+        of its own region alone, cached as such), evaluated together in one batch over
+        their union.
     """
     pl: list[Payload | None] = (
         list(payloads) if payloads is not None else [None] * len(T_world_tcps)
     )
+    per: list[Region | None] = list(regions) if regions is not None else [region] * len(pl)
     keys = [
-        grasp_key(robot, grid, T, table, sweep, p, region)
-        for T, p in zip(T_world_tcps, pl, strict=True)
+        grasp_key(robot, grid, T, table, sweep, p, r)
+        for T, p, r in zip(T_world_tcps, pl, per, strict=True)
     ]
     out: list[GraspCandidates | None] = []
     for k in keys:
@@ -541,10 +569,17 @@ def grasp_candidates(
         out.append(GraspCandidates.from_arrays(z) if z is not None else None)
     missing = [i for i, c in enumerate(out) if c is None]
     if missing:
-        ev = CandidateEvaluator(robot, table, grid, sweep, region)
+        mine: list[Region] | None = None
+        if regions is not None:
+            mine = [regions[i] for i in missing]
+            union = Region(tuple(dict.fromkeys(b for r in mine for b in r.boxes)))
+            ev = CandidateEvaluator(robot, table, grid, sweep, union)
+        else:
+            ev = CandidateEvaluator(robot, table, grid, sweep, region)
         fresh = ev.evaluate(
             [T_world_tcps[i] for i in missing],
             None if payloads is None else [payloads[i] for i in missing],
+            mine,
         )
         for i, c in zip(missing, fresh, strict=True):
             out[i] = c
@@ -563,6 +598,7 @@ def grasp_candidates_on_tables(
     sweep: bool = False,
     payloads: list[Payload] | None = None,
     region: Region | None = None,
+    regions: Sequence[Region] | None = None,
 ) -> list[GraspCandidates]:
     """:func:`grasp_candidates` of grasp poses on several tables: grasp ``i`` is on
     ``tables[table_of[i]]``, whose block its candidates are checked against (footprint,
@@ -585,6 +621,7 @@ def grasp_candidates_on_tables(
             sweep,
             None if payloads is None else [payloads[i] for i in mine],
             region,
+            None if regions is None else [regions[i] for i in mine],
         )
         for i, c in zip(mine, got, strict=True):
             out[i] = c
