@@ -106,7 +106,15 @@ def _region_oracle(scene: object, region: Region, fine: tuple[float, float]) -> 
     """The plain pipeline's fine problem (no region) with the base poses outside ``region``
     dropped after the reduce stage, settled again, and navigation recomputed on the rest."""
     full = compute_costs(scene, lam=fine[0], phi_deg=fine[1])  # type: ignore[arg-type]
-    keep = region.contains(full.bases)[full.action_base]
+    # Each action's pose must lie in a box that holds its object (boxes may hold only some).
+    rows = np.asarray(full.object_rows)[full.action_object]
+    keep = np.array(
+        [
+            region.for_object(int(r)).contains(full.bases[b][None])[0]
+            for r, b in zip(rows, full.action_base, strict=True)
+        ],
+        dtype=bool,
+    )
     n = len(full.object_rows)
     hits = np.zeros((len(full.action_time), n), dtype=bool)
     for a, bl in enumerate(full.action_blockers):
