@@ -62,7 +62,8 @@ def main() -> None:
     steps, grid = [], COARSE
     for v in (*via, Level(*fine, args.half_xy, args.half_yaw)):
         hx, hy = v.halves(grid)
-        steps.append(f"λ = {v.lam:g} m φ = {v.phi_deg:g}° within ±{hx:g} m, ±{hy:g}°")
+        fixed = " (objects fixed)" if v.fixed or v.lam == fine[0] else ""
+        steps.append(f"λ = {v.lam:g} m φ = {v.phi_deg:g}° within ±{hx:g} m, ±{hy:g}°{fixed}")
         grid = (v.lam, v.phi_deg)
     if polish is not None:
         steps.append(
