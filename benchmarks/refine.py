@@ -11,7 +11,8 @@ costs, as ``bench paper`` and ``bench ablation``), each scene is planned (costs 
   grid (default ``tableclear.refine.DEFAULT_FINE``) around the best plan's base poses
   (``--polish``: then the pose polish, ``tableclear.refine.polish_level``).
 
-Reported: mean costs, the mean saving of full fine and of refine over coarse, their ratio
+Coarse and refine run ``--repeats`` times per scene (alternating; the per-scene median
+counts), the full fine plan once. Reported: mean costs, the mean saving of full fine and of refine over coarse, their ratio
 (target >= 90 %), median plan times and the time ratio refine / coarse (target <= 3).
 """
 
@@ -49,6 +50,7 @@ def main() -> None:
     ap.add_argument("--fine-phi", type=float, default=None, help="default: refine's default")
     ap.add_argument("--half-xy", type=float, default=None, help="default: the last level's cell")
     ap.add_argument("--half-yaw", type=float, default=None, help="default: the last level's cell")
+    ap.add_argument("--repeats", type=int, default=3, help="coarse and refine runs per scene")
     ap.add_argument("-v", "--verbose", action="store_true", help="one line per scene")
     ap.add_argument("--direct", action="store_true", help="no intermediate level")
     ap.add_argument("--polish", action="store_true", help="with the pose polish (polish_level)")
@@ -82,34 +84,42 @@ def main() -> None:
     rows: list[dict[str, Any]] = []
     for i in range(args.scenes):
         scene = random_scene(scene_seed(args.seed, i), args.objects)
-        p0, t0 = time.process_time(), time.perf_counter()
-        c = plan_scene(scene, "dp", lam=COARSE[0], phi_deg=COARSE[1], cache=cold)
-        t1, p1 = time.perf_counter(), time.process_time()
+        t1 = time.perf_counter()
         f = plan_scene(scene, "dp", lam=FULL_FINE[0], phi_deg=FULL_FINE[1], cache=cold)
-        t2, p2 = time.perf_counter(), time.process_time()
-        r = refine_plan(
-            scene,
-            COARSE,
-            fine,
-            half_xy=args.half_xy,
-            half_yaw_deg=args.half_yaw,
-            via=via,
-            polish=polish,
-            method="dp",
-            cache=cold,
-        )
-        t3, p3 = time.perf_counter(), time.process_time()
+        t2 = time.perf_counter()
+        # Coarse and refine alternate, ``--repeats`` times each: per scene, the median wall
+        # and CPU time of each (the full fine plan, 20x slower, runs once).
+        times: dict[str, list[float]] = {"tc": [], "pc": [], "tr": [], "pr": []}
+        for _ in range(args.repeats):
+            p0, t0 = time.process_time(), time.perf_counter()
+            c = plan_scene(scene, "dp", lam=COARSE[0], phi_deg=COARSE[1], cache=cold)
+            times["tc"].append(time.perf_counter() - t0)
+            times["pc"].append(time.process_time() - p0)
+            p0, t0 = time.process_time(), time.perf_counter()
+            r = refine_plan(
+                scene,
+                COARSE,
+                fine,
+                half_xy=args.half_xy,
+                half_yaw_deg=args.half_yaw,
+                via=via,
+                polish=polish,
+                method="dp",
+                cache=cold,
+            )
+            times["tr"].append(time.perf_counter() - t0)
+            times["pr"].append(time.process_time() - p0)
         assert r.plan.optimal and f.plan.optimal and c.plan.optimal
         row = {
             "coarse": c.plan.cost,
             "fine": f.plan.cost,
             "refine": r.plan.cost,
             "n": (len(c.plan.sequence), len(f.plan.sequence), len(r.plan.sequence)),
-            "t_coarse": t1 - t0,
+            "t_coarse": statistics.median(times["tc"]),
             "t_fine": t2 - t1,
-            "t_refine": t3 - t2,
-            "cpu_coarse": p1 - p0,
-            "cpu_refine": p3 - p2,
+            "t_refine": statistics.median(times["tr"]),
+            "cpu_coarse": statistics.median(times["pc"]),
+            "cpu_refine": statistics.median(times["pr"]),
             "levels": [v.plan.cost for v in r.via],
             "k": (len(c.costs.bases), len(f.costs.bases), len(r.costs.bases)),
         }
@@ -147,7 +157,8 @@ def main() -> None:
         f"{sum(1 for r in rows if r['refine'] < r['fine'] - 1e-9)} scenes"
     )
     print(
-        f"plan time (costs + DP), median: coarse {median('t_coarse'):.3f} s, full fine "
+        f"plan time (costs + DP; per scene the median of {args.repeats} runs), median over "
+        f"the scenes: coarse {median('t_coarse'):.3f} s, full fine "
         f"{median('t_fine'):.3f} s, refine {median('t_refine'):.3f} s: refine / coarse = "
         f"{t_ratio:.2f} (target <= 3; ratio of means {t_ratio_mean:.2f}); K median "
         f"{statistics.median(r['k'][0] for r in rows):.0f} / "
