@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import heapq
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
@@ -111,15 +112,26 @@ class NavWorld:
         keep = world.point_free(pts)
         return cls(robot, r, tuple(pieces), obstacles, room, free_room, pts[keep])
 
+    @cached_property
+    def _free_tests(self) -> tuple[tuple[Polygon, ...], Polygon | None]:
+        # Boundary points are free: the pieces shrunk by a hair, the free room grown by one
+        # (built once per world: point_free runs several times per cost computation).
+        shrunk = tuple(p.buffer(-1e-7, join_style="mitre") for p in self.pieces)
+        grown = self.free_room.buffer(1e-7) if self.free_room is not None else None
+        for g in (*shrunk, grown):
+            if g is not None:
+                shapely.prepare(g)
+        return shrunk, grown
+
     def point_free(self, pts: FloatArray) -> BoolArray:
         """Whether points (N, 2) are outside every piece's interior and inside the free room."""
         pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
         ok = np.ones(len(pts), dtype=bool)
-        for p in self.pieces:
-            # Boundary points are free: test against the piece shrunk by a hair.
-            ok &= ~shapely.contains_xy(p.buffer(-1e-7, join_style="mitre"), pts[:, 0], pts[:, 1])
-        if self.free_room is not None:
-            ok &= shapely.intersects_xy(self.free_room.buffer(1e-7), pts[:, 0], pts[:, 1])
+        shrunk, grown = self._free_tests
+        for p in shrunk:
+            ok &= ~shapely.contains_xy(p, pts[:, 0], pts[:, 1])
+        if grown is not None:
+            ok &= shapely.intersects_xy(grown, pts[:, 0], pts[:, 1])
         return ok
 
     def nearest_free(self, p: FloatArray) -> tuple[FloatArray, float]:
@@ -168,7 +180,8 @@ class NavWorld:
         out: BoolArray = shapely.intersects_xy(home.buffer(1e-6), pts[:, 0], pts[:, 1])
         return out
 
-    def _halfplanes(self) -> list[tuple[FloatArray, FloatArray]]:
+    @cached_property
+    def _halfplane_list(self) -> list[tuple[FloatArray, FloatArray]]:
         out = []
         for p in self.pieces:
             v = np.asarray(p.exterior.coords)[:-1]
@@ -177,6 +190,9 @@ class NavWorld:
             n /= np.linalg.norm(n, axis=1, keepdims=True)
             out.append((n, np.einsum("ij,ij->i", n, v)))
         return out
+
+    def _halfplanes(self) -> list[tuple[FloatArray, FloatArray]]:
+        return self._halfplane_list
 
     def docking(self, bases: FloatArray) -> tuple[FloatArray, FloatArray, BoolArray]:
         """Docking points (K, 2), straight docking distances (K,) and navigability (K,).

@@ -42,6 +42,7 @@ from tableclear.reachability.grid import GridSpec as GridSpec
 from tableclear.reachability.grid import Region as Region
 from tableclear.reachability.grid import grid_budget_problem as grid_budget_problem
 from tableclear.reachability.grid import grid_problems as grid_problems
+from tableclear.robot._derived import derived
 from tableclear.robot.kinematics import ArmKinematics
 from tableclear.robot.model import RobotModel
 from tableclear.scene.schema import Table
@@ -148,23 +149,36 @@ def grasp_key(
     The table enters because the footprint and arm-vs-table checks are part of the result;
     the room and obstacles do not (they are filtered afterwards).
     """
+    return _grasp_key(_setting_key(robot, grid, table, sweep, region), T_world_tcp, payload)
+
+
+def _setting_key(
+    robot: RobotModel, grid: GridSpec, table: Table, sweep: bool, region: Region | None
+) -> str:
+    """The digest of what a batch of grasps shares (all but the grasp and its payload)."""
     extra = {} if region is None else {"region": region.key()}
     return hash_key(
         {
             **extra,
             "v": CACHE_VERSION,
-            "robot": hash_key(robot.fingerprint()),
+            "robot": derived(robot, "fingerprint-digest", lambda: hash_key(robot.fingerprint())),
             "lam": round(grid.lam, 12),
             "phi": round(grid.phi, 12),
-            "grasp": [round(float(x), 9) for x in T_world_tcp[:3].ravel()],
             "table": [list(table.pose), list(table.size)],
             "tol": [MAX_JOINT_STEP, APPROACH_TOLERANCE, APPROACH_SAMPLES],
             "sweep": sweep,
-            "payload": None
-            if payload is None
-            else [round(float(x), 9) for x in (*payload[0][:3].ravel(), *payload[1], payload[2])],
         }
     )
+
+
+def _grasp_key(setting: str, T_world_tcp: FloatArray, payload: Payload | None) -> str:
+    grasp = np.round(np.asarray(T_world_tcp, dtype=np.float64)[:3].ravel(), 9).tolist()
+    pl = (
+        None
+        if payload is None
+        else np.round(np.r_[np.asarray(payload[0])[:3].ravel(), payload[1], payload[2]], 9).tolist()
+    )
+    return hash_key({"setting": setting, "grasp": grasp, "payload": pl})
 
 
 def _rects_overlap(
@@ -559,10 +573,8 @@ def grasp_candidates(
         list(payloads) if payloads is not None else [None] * len(T_world_tcps)
     )
     per: list[Region | None] = list(regions) if regions is not None else [region] * len(pl)
-    keys = [
-        grasp_key(robot, grid, T, table, sweep, p, r)
-        for T, p, r in zip(T_world_tcps, pl, per, strict=True)
-    ]
+    settings = {r: _setting_key(robot, grid, table, sweep, r) for r in dict.fromkeys(per)}
+    keys = [_grasp_key(settings[r], T, p) for T, p, r in zip(T_world_tcps, pl, per, strict=True)]
     out: list[GraspCandidates | None] = []
     for k in keys:
         z = cache.load("grasp", k) if cache is not None else None
