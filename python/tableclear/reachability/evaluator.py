@@ -1,0 +1,459 @@
+"""The evaluation of grasp poses on the base grid: prefilter, batch IK, branch choice,
+straight approach, capsule checks and the whole-pick sweep (:class:`CandidateEvaluator`),
+and what it returns (:class:`GraspCandidates`). :mod:`tableclear.reachability.candidates`
+describes the candidates and caches them per grasp."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from tableclear.costs.grasp import GraspTimer, nearest_equivalent
+from tableclear.geometry import FloatArray, IntArray, invert, planar_matrix
+from tableclear.reachability.collision import CapsuleModel, dh_frames
+from tableclear.reachability.grid import GridSpec, Region
+from tableclear.robot.kinematics import ArmKinematics
+from tableclear.robot.model import RobotModel
+from tableclear.scene.schema import Table
+
+Payload = tuple[FloatArray, FloatArray, float]
+"""What a grasp carries: the object's box in the flange frame (``T_flange_box``, half extents)
+and the fingers' opening on it, m (see :func:`tableclear.reachability.objects.payload_box`)."""
+
+MAX_JOINT_STEP = 1.0
+"""Largest joint change (rad) allowed between grasp and pre-grasp or lift in one branch; a
+10 cm move needing more is a branch flip near a singularity, not a smooth motion."""
+APPROACH_TOLERANCE = 0.01
+"""Largest distance (m) of the TCP from the straight approach line during the joint move."""
+APPROACH_SAMPLES = 3
+"""Interior samples of the approach checked for collision and straightness."""
+
+
+@dataclass(frozen=True)
+class GraspCandidates:
+    """The candidate base poses of one grasp pose, with the chosen IK branch of each.
+
+    Attributes
+    ----------
+    index
+        (M, 3) grid indices (i, j, k) of the base poses.
+    q_pre, q_grasp, q_lift
+        (M, 6) joint configurations along the pick (the representations the arm moves through).
+    branch
+        (M,) IK branch slot (see :class:`tableclear.robot.IkSolutions`).
+    tray
+        (M,) tray release branch used by the timed pick.
+    time
+        (M,) pick time, s.
+    manipulability
+        (M,) Yoshikawa manipulability ``|det J|`` at the grasp (J at the TCP).
+    n_reach
+        Number of grid poses (footprint clear of the table) with an IK solution of the grasp.
+    n_kinematic
+        Of those, poses with a branch that also reaches pre-grasp and lift smoothly.
+    """
+
+    index: IntArray
+    q_pre: FloatArray
+    q_grasp: FloatArray
+    q_lift: FloatArray
+    branch: IntArray
+    tray: IntArray
+    time: FloatArray
+    manipulability: FloatArray
+    n_reach: int
+    n_kinematic: int
+
+    def to_arrays(self) -> dict[str, npt.NDArray[np.generic]]:
+        """The fields as arrays (for the cache)."""
+        out: dict[str, npt.NDArray[np.generic]] = {
+            k: getattr(self, k)
+            for k in ("index", "q_pre", "q_grasp", "q_lift", "branch", "tray", "time")
+        }
+        out["manipulability"] = self.manipulability
+        out["counts"] = np.array([self.n_reach, self.n_kinematic], dtype=np.int64)
+        return out
+
+    @classmethod
+    def empty(cls) -> GraspCandidates:
+        """No candidate at all (a grasp evaluated nowhere: an empty region)."""
+        z6 = np.zeros((0, 6))
+        zi = np.zeros(0, dtype=np.int64)
+        return cls(
+            np.zeros((0, 3), dtype=np.int64), z6, z6, z6, zi, zi, np.zeros(0), np.zeros(0), 0, 0
+        )
+
+    @classmethod
+    def from_arrays(cls, z: dict[str, npt.NDArray[np.generic]]) -> GraspCandidates:
+        """Inverse of :meth:`to_arrays`."""
+        c = np.asarray(z["counts"], dtype=np.int64)
+        return cls(
+            index=np.asarray(z["index"], dtype=np.int64),
+            q_pre=np.asarray(z["q_pre"], dtype=np.float64),
+            q_grasp=np.asarray(z["q_grasp"], dtype=np.float64),
+            q_lift=np.asarray(z["q_lift"], dtype=np.float64),
+            branch=np.asarray(z["branch"], dtype=np.int64),
+            tray=np.asarray(z["tray"], dtype=np.int64),
+            time=np.asarray(z["time"], dtype=np.float64),
+            manipulability=np.asarray(z["manipulability"], dtype=np.float64),
+            n_reach=int(c[0]),
+            n_kinematic=int(c[1]),
+        )
+
+
+def _rects_overlap(
+    centres: FloatArray,
+    yaws: FloatArray,
+    half: FloatArray,
+    c2: FloatArray,
+    yaw2: float,
+    half2: FloatArray,
+) -> npt.NDArray[np.bool_]:
+    """Separating-axis test of rectangles (M) against one rectangle; touching counts."""
+    u1 = np.stack([np.cos(yaws), np.sin(yaws)], axis=-1)
+    v1 = np.stack([-np.sin(yaws), np.cos(yaws)], axis=-1)
+    u2 = np.array([np.cos(yaw2), np.sin(yaw2)])
+    v2 = np.array([-np.sin(yaw2), np.cos(yaw2)])
+    d = c2 - centres
+    sep = np.zeros(len(centres), dtype=bool)
+    for axis in (u1, v1, np.broadcast_to(u2, u1.shape), np.broadcast_to(v2, u1.shape)):
+        r1 = half[0] * np.abs(np.sum(u1 * axis, -1)) + half[1] * np.abs(np.sum(v1 * axis, -1))
+        r2 = half2[0] * np.abs(axis @ u2) + half2[1] * np.abs(axis @ v2)
+        sep |= np.abs(np.sum(d * axis, -1)) > r1 + r2
+    return ~sep
+
+
+def _manipulability(frames: FloatArray, T_flange_tcp: FloatArray) -> FloatArray:
+    """|det J| of the geometric Jacobian at the TCP for DH frames (N, 7, 4, 4)."""
+    p_tcp = (frames[:, 6] @ T_flange_tcp)[:, :3, 3]
+    z = frames[:, :6, :3, 2]
+    p = frames[:, :6, :3, 3]
+    jac = np.empty((len(frames), 6, 6))
+    jac[:, :3, :] = np.swapaxes(np.cross(z, p_tcp[:, None, :] - p), 1, 2)
+    jac[:, 3:, :] = np.swapaxes(z, 1, 2)
+    out: FloatArray = np.abs(np.linalg.det(jac))
+    return out
+
+
+class CandidateEvaluator:
+    """Evaluates grasp poses on the base grid for one robot, table and grid.
+
+    Parameters
+    ----------
+    robot, table, grid
+        What the candidates depend on.
+    sweep
+        Also sweep each branch's whole pick against the table, the base and the arm itself,
+        and keep the fastest branch that clears them.
+    region
+        Only grid poses in this region are candidates (None: the whole grid).
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        table: Table,
+        grid: GridSpec,
+        sweep: bool = False,
+        region: Region | None = None,
+    ) -> None:
+        self.robot = robot
+        self.table = table
+        self.grid = grid
+        self.region_idx = None if region is None else region.indices(grid)
+        self._region_hit: npt.NDArray[np.bool_] | None = None
+        self.kin = ArmKinematics.of(robot)
+        self.timer = GraspTimer.of(robot)
+        self.caps = CapsuleModel.of(robot)
+        self.sweeper = None
+        self._payloads: list[Payload] | None = None
+        if sweep and self.caps is not None:
+            from tableclear.reachability.objects import PickChecker, table_box
+
+            self.sweeper = PickChecker(robot)
+            self.sweep_fixed = [table_box(table)]
+        self.T_base_arm = robot.T_base_arm
+        self.T_flange_tcp = robot.T_flange_tcp
+        self.T_tcp_flange = invert(robot.T_flange_tcp)
+        dh = robot.arm.dh
+        # Any IK solution has its wrist centre (frame 5) within this distance of the shoulder
+        # point (frame 1 origin): the planar 2R chain plus the d4 offset reach frame 4, and
+        # frame 5 is d5 further. An exact bound, so the prefilter drops no reachable pose.
+        self.wrist_reach = float(np.hypot(abs(dh.a2) + abs(dh.a3), dh.d4) + dh.d5)
+        self.mount_offset = float(np.hypot(*self.T_base_arm[:2, 3]))
+        # The table as a solid block from the floor to its top, in the table frame; the
+        # mobile base's body as a box over its footprint, in the base frame.
+        t, b = table, robot.base
+        self.table_box = (
+            np.array([-t.size[0] / 2, -t.size[1] / 2, -1.0]),
+            np.array([t.size[0] / 2, t.size[1] / 2, t.size[2]]),
+        )
+        bh = self.caps.base_height if self.caps is not None else 0.0
+        self.base_box = (
+            np.array([-b.length / 2, -b.width / 2, -1.0]),
+            np.array([b.length / 2, b.width / 2, bh]),
+        )
+
+    # -- stage 1: grid poses near the grasp, footprint clear of the table -------------------
+    def prefilter(
+        self, T_world_tcp: FloatArray, allowed: npt.NDArray[np.bool_] | None = None
+    ) -> IntArray:
+        """Grid indices (M, 3) within the exact reach bound of a grasp, footprint off the table;
+        ``allowed`` (one per region pose) restricts the region's poses further."""
+        g, dh = self.grid, self.robot.arm.dh
+        T_world_flange = T_world_tcp @ self.T_tcp_flange
+        p05 = T_world_flange[:3, 3] - dh.d6 * T_world_flange[:3, 2]
+        r = self.wrist_reach + self.mount_offset
+        region_hit = None
+        if self.region_idx is not None:
+            # The region's poses within the same disk: the same set as below, intersected.
+            ri = self.region_idx
+            near = np.hypot(ri[:, 0] * g.lam - p05[0], ri[:, 1] * g.lam - p05[1]) <= r
+            if allowed is not None:
+                near &= allowed
+            idx = ri[near]
+            region_hit = self._region_footprint_hit()[near]
+        else:
+            ix = np.arange(np.floor((p05[0] - r) / g.lam), np.ceil((p05[0] + r) / g.lam) + 1)
+            iy = np.arange(np.floor((p05[1] - r) / g.lam), np.ceil((p05[1] + r) / g.lam) + 1)
+            mx, my = np.meshgrid(ix, iy, indexing="ij")
+            near = np.hypot(mx * g.lam - p05[0], my * g.lam - p05[1]) <= r
+            gx, gy = mx[near], my[near]
+            k = np.arange(g.n_yaw)
+            idx = np.column_stack(
+                [np.repeat(gx, g.n_yaw), np.repeat(gy, g.n_yaw), np.tile(k, len(gx))]
+            ).astype(np.int64)
+        pose = g.pose(idx[:, 0], idx[:, 1], idx[:, 2])
+        # Shoulder point (frame 1 origin) in the world, exactly, for every pose.
+        p01_base = self.T_base_arm @ np.array([0.0, 0.0, dh.d1, 1.0])
+        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+        p01 = np.column_stack(
+            [
+                pose[:, 0] + c * p01_base[0] - s * p01_base[1],
+                pose[:, 1] + s * p01_base[0] + c * p01_base[1],
+                np.full(len(pose), p01_base[2]),
+            ]
+        )
+        keep = np.linalg.norm(p01 - p05, axis=1) <= self.wrist_reach + 1e-9
+        hit = self._footprint_hit(pose) if region_hit is None else region_hit
+        out: IntArray = idx[keep & ~hit]
+        return out
+
+    def _footprint_hit(self, pose: FloatArray) -> npt.NDArray[np.bool_]:
+        """Whether the base footprint at each pose (M, 3) overlaps the table."""
+        b, t = self.robot.base, self.table
+        return _rects_overlap(
+            pose[:, :2],
+            pose[:, 2],
+            np.array([b.length / 2, b.width / 2]),
+            np.array(t.pose[:2]),
+            t.pose[2],
+            np.array([t.size[0] / 2, t.size[1] / 2]),
+        )
+
+    def _region_footprint_hit(self) -> npt.NDArray[np.bool_]:
+        """:meth:`_footprint_hit` of every region pose, computed once: it depends on the
+        pose and the table only, not on the grasp."""
+        if self._region_hit is None:
+            assert self.region_idx is not None
+            ri = self.region_idx
+            self._region_hit = self._footprint_hit(self.grid.pose(ri[:, 0], ri[:, 1], ri[:, 2]))
+        return self._region_hit
+
+    # -- stage 2..4 -------------------------------------------------------------------------
+    def evaluate(
+        self,
+        T_world_tcps: list[FloatArray],
+        payloads: list[Payload] | None = None,
+        regions: Sequence[Region] | None = None,
+    ) -> list[GraspCandidates]:
+        """Candidates of several grasp poses, with one batch IK call per stage; ``payloads``
+        (one per grasp pose) make the sweep exact: closed fingers and the carried object;
+        ``regions`` (one per grasp pose, each within the evaluator's region) restrict each
+        grasp to its own part of the region, in the same batch."""
+        self._payloads = payloads
+        if regions is None:
+            idx_list = [self.prefilter(T) for T in T_world_tcps]
+        else:
+            assert self.region_idx is not None, "per-grasp regions need a region"
+            ri = self.region_idx
+            poses = self.grid.pose(ri[:, 0], ri[:, 1], ri[:, 2])
+            masks: dict[Region, npt.NDArray[np.bool_]] = {}
+            idx_list = []
+            for T, part in zip(T_world_tcps, regions, strict=True):
+                if part not in masks:
+                    masks[part] = part.contains(poses)
+                idx_list.append(self.prefilter(T, masks[part]))
+        owner = np.concatenate(
+            [np.full(len(ix), i, dtype=np.int64) for i, ix in enumerate(idx_list)]
+        )
+        idx = np.concatenate(idx_list) if idx_list else np.zeros((0, 3), dtype=np.int64)
+        T_world_tcp = np.stack(T_world_tcps)[owner] if len(owner) else np.zeros((0, 4, 4))
+        pose = self.grid.pose(idx[:, 0], idx[:, 1], idx[:, 2])
+        T_world_arm = planar_matrix(pose[:, 0], pose[:, 1], pose[:, 2]) @ self.T_base_arm
+        T_arm_world = invert(T_world_arm)
+
+        sol = self.kin.ik(T_arm_world @ T_world_tcp @ self.T_tcp_flange)
+        reach = sol.valid.any(axis=1)
+        n_reach = np.bincount(owner[reach], minlength=len(T_world_tcps))
+        r = np.flatnonzero(reach)
+        idx, owner, T_world_tcp, T_arm_world = idx[r], owner[r], T_world_tcp[r], T_arm_world[r]
+        qg, vg = sol.q[r], sol.valid[r]
+
+        g = self.robot.gripper
+        T_pre = np.eye(4)
+        T_pre[2, 3] = -g.pregrasp_offset
+        T_lift = np.eye(4)
+        T_lift[2, 3] = g.lift_height
+        n = len(r)
+        both = self.kin.ik(
+            np.concatenate(
+                [
+                    T_arm_world @ T_world_tcp @ T_pre @ self.T_tcp_flange,
+                    T_arm_world @ T_lift @ T_world_tcp @ self.T_tcp_flange,
+                ]
+            )
+        )
+        qp, vp = both.q[:n], both.valid[:n]
+        ql, vl = both.q[n:], both.valid[n:]
+
+        lo, hi = self.timer.lower, self.timer.upper
+        # Work on the (row, slot) pairs where all three poses have that branch.
+        pr, ps = np.nonzero(vg & vp & vl)
+        qp2 = nearest_equivalent(qp[pr, ps], self.timer.home, lo, hi)
+        qg2 = nearest_equivalent(qg[pr, ps], qp2, lo, hi)
+        ql2 = nearest_equivalent(ql[pr, ps], qg2, lo, hi)
+        smooth = (np.abs(qg2 - qp2).max(-1) < MAX_JOINT_STEP) & (
+            np.abs(ql2 - qg2).max(-1) < MAX_JOINT_STEP
+        )
+        pr, ps, qp2, qg2, ql2 = pr[smooth], ps[smooth], qp2[smooth], qg2[smooth], ql2[smooth]
+        n_kin = np.bincount(owner[np.unique(pr)], minlength=len(T_world_tcps))
+        ptime, ptray = self.timer.chain(qp2, qg2, ql2)
+
+        # Try branches in order of pick time; a row keeps the first one that is collision-free.
+        order = np.lexsort((ptime, pr))
+        pr, ps, ptime, ptray = pr[order], ps[order], ptime[order], ptray[order]
+        qp2, qg2, ql2 = qp2[order], qg2[order], ql2[order]
+        chosen = np.full(n, -1, dtype=np.int64)  # index into the pair arrays
+        first = np.flatnonzero(np.r_[True, pr[1:] != pr[:-1]]) if len(pr) else np.zeros(0, int)
+        last = np.r_[first[1:], len(pr)]
+        cursor = first.copy()
+        while len(cursor):
+            rows = pr[cursor]
+            free = self._clear(
+                qp2[cursor], qg2[cursor], ql2[cursor], T_arm_world[rows], T_world_tcp[rows]
+            )
+            if self.sweeper is not None and free.any():
+                sel = cursor[free]
+                free[free] = self._swept_clear(
+                    qp2[sel], qg2[sel], ql2[sel], ptray[sel], T_arm_world[pr[sel]], owner[pr[sel]]
+                )
+            chosen[rows[free]] = cursor[free]
+            nxt = cursor[~free] + 1
+            alive = nxt < last[~free]
+            cursor, last = nxt[alive], last[~free][alive]
+
+        keep = np.flatnonzero(chosen >= 0)
+        c = chosen[keep]
+        q_grasp = qg2[c]
+        frames = dh_frames(self.robot.arm.dh.array(), q_grasp)
+        manip = _manipulability(frames, self.T_flange_tcp) if len(keep) else np.zeros(0)
+        out = []
+        for i in range(len(T_world_tcps)):
+            m = owner[keep] == i
+            out.append(
+                GraspCandidates(
+                    index=idx[keep][m],
+                    q_pre=qp2[c][m],
+                    q_grasp=q_grasp[m],
+                    q_lift=ql2[c][m],
+                    branch=ps[c][m].astype(np.int64),
+                    tray=ptray[c][m].astype(np.int64),
+                    time=ptime[c][m],
+                    manipulability=manip[m],
+                    n_reach=int(n_reach[i]),
+                    n_kinematic=int(n_kin[i]),
+                )
+            )
+        return out
+
+    def _swept_clear(
+        self,
+        q_pre: FloatArray,
+        q_grasp: FloatArray,
+        q_lift: FloatArray,
+        tray: IntArray,
+        T_arm_world: FloatArray,
+        grasp: IntArray,
+    ) -> npt.NDArray[np.bool_]:
+        """Rows whose whole pick clears the table, the base and the arm itself: with the
+        grasp pose's payload (fingers closed on the object, the object carried) when known,
+        else with the fingers open and nothing carried."""
+        from tableclear.reachability.objects import ObjectObstacles
+
+        assert self.sweeper is not None
+        m = len(q_pre)
+        T_box: FloatArray = np.broadcast_to(np.eye(4), (m, 4, 4))
+        half, width = np.zeros((m, 3)), np.full(m, np.inf)  # open fingers, nothing carried
+        if self._payloads is not None:
+            T_box = np.stack([self._payloads[g][0] for g in grasp]).reshape(m, 4, 4)
+            half = np.stack([self._payloads[g][1] for g in grasp]).reshape(m, 3)
+            width = np.array([self._payloads[g][2] for g in grasp], dtype=np.float64)
+        res = self.sweeper.check(
+            invert(T_arm_world),
+            q_pre,
+            q_grasp,
+            q_lift,
+            tray,
+            ObjectObstacles.of([]),
+            np.full(m, -1, dtype=np.int64),
+            T_box,
+            half,
+            width,
+            fixed=self.sweep_fixed,
+        )
+        out: npt.NDArray[np.bool_] = res.excluded == 0
+        return out
+
+    def _clear(
+        self,
+        q_pre: FloatArray,
+        q_grasp: FloatArray,
+        q_lift: FloatArray,
+        T_arm_world: FloatArray,
+        T_world_tcp: FloatArray,
+    ) -> npt.NDArray[np.bool_]:
+        """Rows whose approach is straight and whose capsules clear the table and base."""
+        m = len(q_pre)
+        s = np.linspace(0.0, 1.0, APPROACH_SAMPLES + 2)[1:-1]
+        interp = q_pre[:, None, :] + s[None, :, None] * (q_grasp - q_pre)[:, None, :]
+        samples = np.concatenate(
+            [q_pre[:, None], interp, q_grasp[:, None], q_lift[:, None]], axis=1
+        )  # (m, S, 6)
+        # Straightness: TCP at the interior samples vs the line pre-grasp -> grasp (arm frame).
+        interior = samples[:, 1 : 1 + APPROACH_SAMPLES].reshape(-1, 6)
+        T_arm_flange = self.kin.fk(np.ascontiguousarray(interior)).reshape(m, -1, 4, 4)
+        tcp = (T_arm_flange @ self.T_flange_tcp)[..., :3, 3]
+        T_arm_tcp = T_arm_world @ T_world_tcp
+        end = T_arm_tcp[:, :3, 3]
+        axis = T_arm_tcp[:, :3, 2]
+        rel = tcp - end[:, None, :]
+        along = np.einsum("msi,mi->ms", rel, axis)
+        off = np.linalg.norm(rel - along[..., None] * axis[:, None, :], axis=-1)
+        ok: npt.NDArray[np.bool_] = off.max(axis=1) <= APPROACH_TOLERANCE
+        if self.caps is None or not ok.any():
+            return ok
+        rows = np.flatnonzero(ok)
+        T_table_arm = invert(self.table.T_world_table) @ invert(T_arm_world[rows])
+        ok[rows] = self.caps.clear(
+            self.robot.arm.dh.array(),
+            samples[rows],
+            T_table_arm,
+            self.T_base_arm,
+            self.table_box,
+            self.base_box,
+        )
+        return ok
