@@ -24,9 +24,11 @@ import time
 from typing import Any
 
 from _machine import machine
+from tableclear.costs.problem import compute_costs
 from tableclear.experiments.paper import scene_seed
 from tableclear.pipeline import plan_scene
 from tableclear.reachability.cache import NpzCache
+from tableclear.reachability.grid import Region
 from tableclear.refine import (
     DEFAULT_FINE,
     DEFAULT_VIA,
@@ -39,6 +41,21 @@ from tableclear.scene.generate import random_scene
 
 COARSE = (0.25, 45.0)
 FULL_FINE = (0.05, 45.0)
+
+
+def one_pose_stage(fine: tuple[float, float], runs: int = 9) -> float:
+    """Median wall time (s) of the costs on a one-pose region of the fine grid, on the
+    first scene: what every refine stage costs before its poses."""
+    scene = random_scene(scene_seed(0, 0), 5)
+    cold = NpzCache(enabled=False)
+    c = plan_scene(scene, "dp", lam=COARSE[0], phi_deg=COARSE[1], cache=cold)
+    region = Region.around([c.steps[0].base], 0.0, 0.0)
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        compute_costs(scene, lam=fine[0], phi_deg=fine[1], region=region, cache=cold)
+        times.append(time.perf_counter() - t0)
+    return float(statistics.median(times))
 
 
 def main() -> None:
@@ -121,6 +138,11 @@ def main() -> None:
             "cpu_coarse": statistics.median(times["pc"]),
             "cpu_refine": statistics.median(times["pr"]),
             "levels": [v.plan.cost for v in r.via],
+            "stage_s": [
+                *(v.costs.seconds["total"] for v in r.via),
+                r.costs.seconds["total"],
+            ],
+            "coarse_costs_s": c.costs.seconds["total"],
             "k": (len(c.costs.bases), len(f.costs.bases), len(r.costs.bases)),
         }
         rows.append(row)
@@ -177,6 +199,13 @@ def main() -> None:
             f"saving after level {j + 1} of the ladder: "
             f"{100 * (mean('coarse') - level) / save_fine:.1f} % of the full fine saving"
         )
+    stages = [statistics.median(r["stage_s"][j] for r in rows) for j in range(len(via) + 1)]
+    print(
+        f"costs per stage (last repeat), median: coarse {median('coarse_costs_s'):.3f} s; "
+        + ", ".join(f"level {j + 1} {t:.3f} s" for j, t in enumerate(stages[:-1]))
+        + f", fine {stages[-1]:.3f} s; a one-pose stage (the fixed cost): "
+        f"{1000 * one_pose_stage(fine):.1f} ms"
+    )
     met = ratio >= 0.9 and t_ratio <= 3
     print("target met" if met else "target NOT met")
 

@@ -294,8 +294,9 @@ def refine_plan(
         not); every earlier plan's poses stay. Kept when no worse. None: no polish.
     fixed_fine
         The fine stage's boxes hold only the objects the best plan grasps from their centres
-        (:attr:`Level.fixed`; the default: on ``bench paper`` it tests 28 % fewer picks for
-        the same saving); False: every object in reach.
+        (:attr:`Level.fixed`; the default: the levels before it already chose which
+        objects go together, so it tests fewer picks for the same saving); False: every
+        object in reach.
     method, robot, library, time_limit, cache, object_collisions, margin, seed, threads, progress
         As in :func:`~tableclear.pipeline.plan_scene`, for every stage (``time_limit``: for
         each solve).
