@@ -14,6 +14,9 @@ use std::f64::consts::PI;
 pub mod batch;
 mod lanes;
 pub mod numeric;
+mod polish;
+
+use polish::polish;
 
 pub use batch::{inverse_batch_par, inverse_batch_par_uninit, Isa};
 
@@ -488,83 +491,6 @@ fn singular_wrist_q6(t16: &Affine, q5: f64, p: &UrDh, fallback: f64) -> f64 {
     }
 }
 
-/// Pose residual as a 6-vector: position error and the rotation error's axis-angle vector.
-fn residual(q: &[f64; 6], target: &Affine, p: &UrDh) -> [f64; 6] {
-    let t = forward(q, p);
-    // R_err = R_target R^T; its skew part gives the small rotation still missing.
-    let mut re = [[0.0; 3]; 3];
-    for (i, row) in re.iter_mut().enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = (0..3).map(|k| target[i][k] * t[j][k]).sum();
-        }
-    }
-    [
-        target[0][3] - t[0][3],
-        target[1][3] - t[1][3],
-        target[2][3] - t[2][3],
-        0.5 * (re[2][1] - re[1][2]),
-        0.5 * (re[0][2] - re[2][0]),
-        0.5 * (re[1][0] - re[0][1]),
-    ]
-}
-
-/// Refine a near-solution with damped Gauss-Newton steps (finite-difference Jacobian);
-/// returns it only when it then meets the tolerance within the joint limits.
-#[allow(clippy::needless_range_loop)] // dense 6x7 elimination reads best with indices
-#[cold]
-#[inline(never)] // rare (near singularities): keep it out of the hot loop
-fn polish(mut q: [f64; 6], target: &Affine, p: &UrDh, opt: &IkOptions) -> Option<[f64; 6]> {
-    const H: f64 = 1e-7;
-    for _ in 0..8 {
-        let e = residual(&q, target, p);
-        let mut jac = [[0.0; 6]; 6]; // jac[row][joint]
-        for j in 0..6 {
-            let mut qh = q;
-            qh[j] += H;
-            let eh = residual(&qh, target, p);
-            for r in 0..6 {
-                jac[r][j] = (e[r] - eh[r]) / H; // d(FK)/dq = -d(residual)/dq
-            }
-        }
-        // (J^T J + mu I) dq = J^T e, solved by Gaussian elimination with partial pivoting.
-        let mut a = [[0.0; 7]; 6];
-        for i in 0..6 {
-            for k in 0..6 {
-                a[i][k] = (0..6).map(|r| jac[r][i] * jac[r][k]).sum();
-            }
-            a[i][i] += 1e-12;
-            a[i][6] = (0..6).map(|r| jac[r][i] * e[r]).sum();
-        }
-        for c in 0..6 {
-            let piv = (c..6).max_by(|&x, &y| a[x][c].abs().total_cmp(&a[y][c].abs()))?;
-            a.swap(c, piv);
-            if a[c][c].abs() < 1e-300 {
-                return None;
-            }
-            for r in 0..6 {
-                if r != c {
-                    let f = a[r][c] / a[c][c];
-                    for k in c..7 {
-                        a[r][k] -= f * a[c][k];
-                    }
-                }
-            }
-        }
-        for j in 0..6 {
-            q[j] += a[j][6] / a[j][j];
-        }
-        let (ep, er) = pose_error(&forward(&q, p), target);
-        if ep.max(er) <= POLISH_BELOW * opt.tol {
-            let mut fitted = [0.0; 6];
-            for j in 0..6 {
-                fitted[j] = fit_limits(q[j], opt.lower[j], opt.upper[j])?;
-            }
-            return Some(fitted);
-        }
-    }
-    None
-}
-
 /// Equal as angles (modulo 2 pi); inputs are already within a few turns of each other.
 #[inline]
 fn angle_close(a: f64, b: f64) -> bool {
@@ -592,98 +518,4 @@ pub(crate) fn lcg(state: &mut u64) -> f64 {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn closed_form_matches_link_chain() {
-        let p = UrDh::UR5E;
-        let mut s = 11u64;
-        for _ in 0..1000 {
-            let mut q = [0.0; 6];
-            for v in q.iter_mut() {
-                *v = (lcg(&mut s) * 2.0 - 1.0) * 2.0 * PI;
-            }
-            let (ep, er) = pose_error(&forward(&q, &p), &forward_chain(&q, &p));
-            assert!(ep < 1e-12 && er < 1e-12);
-        }
-    }
-
-    #[test]
-    fn zero_configuration_matches_ur_geometry() {
-        // At q = 0 the UR arm is stretched along -x of frame 0 (a2, a3 < 0).
-        let p = UrDh::UR5E;
-        let t = forward(&[0.0; 6], &p);
-        assert!((t[0][3] - (p.a2 + p.a3)).abs() < 1e-12);
-        assert!((t[1][3] - (-(p.d4 + p.d6))).abs() < 1e-12);
-        assert!((t[2][3] - (p.d1 - p.d5)).abs() < 1e-12);
-    }
-
-    #[test]
-    fn inverse_recovers_random_configurations() {
-        let p = UrDh::UR5E;
-        let opt = IkOptions::default();
-        let mut s = 7u64;
-        for _ in 0..2000 {
-            let mut q = [0.0; 6];
-            for v in q.iter_mut() {
-                *v = (lcg(&mut s) * 2.0 - 1.0) * PI;
-            }
-            let t = forward(&q, &p);
-            let sols = inverse_all(&t, &p, &opt);
-            assert!(sols.iter().flatten().count() >= 1);
-            let found = sols
-                .iter()
-                .flatten()
-                .any(|o| o.iter().zip(q.iter()).all(|(a, b)| angle_close(*a, *b)));
-            assert!(found, "original configuration not among the solutions");
-            for sol in sols.iter().flatten() {
-                let (ep, er) = pose_error(&forward(sol, &p), &t);
-                assert!(ep < 1e-9 && er < 1e-9);
-            }
-        }
-    }
-
-    #[test]
-    fn wrist_singularity_is_finite() {
-        let p = UrDh::UR5E;
-        let q = [0.3, -1.2, 1.0, -0.5, 0.0, 0.7];
-        let t = forward(&q, &p);
-        let sols = inverse_all(&t, &p, &IkOptions::default());
-        let n = sols.iter().flatten().count();
-        assert!(n >= 1);
-        for sol in sols.iter().flatten() {
-            assert!(sol.iter().all(|v| v.is_finite()));
-        }
-    }
-
-    #[test]
-    fn stretched_arm_with_singular_wrist_is_solved() {
-        let p = UrDh::UR5E;
-        for q in [
-            [0.0, 0.0, 0.0, -1.0, 0.0, 1.0],
-            [0.2, -0.7, 0.0, 0.4, PI, -0.3],
-        ] {
-            let t = forward(&q, &p);
-            let n = inverse_all(&t, &p, &IkOptions::default())
-                .iter()
-                .flatten()
-                .count();
-            assert!(n >= 1, "no solution for {q:?}");
-        }
-    }
-
-    #[test]
-    fn unreachable_target_has_no_solution() {
-        let p = UrDh::UR5E;
-        let mut t = forward(&[0.0; 6], &p);
-        t[0][3] = 5.0;
-        assert_eq!(
-            inverse_all(&t, &p, &IkOptions::default())
-                .iter()
-                .flatten()
-                .count(),
-            0
-        );
-    }
-}
+mod tests;
