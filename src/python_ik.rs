@@ -1,9 +1,9 @@
 //! PyO3 bindings of the numerical IK of serial chains (`kinematics::numeric`), registered by
 //! `python.rs`.
 
-use numpy::ndarray::{Array1, Array3};
+use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{
-    IntoPyArray, PyArray1, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -177,8 +177,64 @@ fn numeric_ik<'py>(
     Ok((q.into_pyarray(py), counts.into_pyarray(py)))
 }
 
+/// One IK solution per target from its own seed (tracking); see `_core.pyi`.
+#[pyfunction]
+#[pyo3(signature = (origins, axes, prismatic, tip, lower, upper, targets, seeds, max_iters = 20,
+    tol = 1e-6))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn numeric_ik_near<'py>(
+    py: Python<'py>,
+    origins: PyReadonlyArray3<'py, f64>,
+    axes: PyReadonlyArray2<'py, f64>,
+    prismatic: PyReadonlyArray1<'py, bool>,
+    tip: PyReadonlyArray2<'py, f64>,
+    lower: PyReadonlyArray1<'py, f64>,
+    upper: PyReadonlyArray1<'py, f64>,
+    targets: PyReadonlyArray3<'py, f64>,
+    seeds: PyReadonlyArray2<'py, f64>,
+    max_iters: usize,
+    tol: f64,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<bool>>)> {
+    let chain = chain_from(&origins, &axes, &prismatic, &tip, &lower, &upper)?;
+    let dof = chain.dof();
+    if !(tol.is_finite() && tol > 0.0) {
+        return Err(PyValueError::new_err("tol must be positive"));
+    }
+    let t = targets.as_array();
+    if t.shape()[1..] != [4, 4] {
+        return Err(PyValueError::new_err("targets must have shape (N, 4, 4)"));
+    }
+    let n = t.shape()[0];
+    let s = seeds.as_array();
+    if s.shape() != [n, dof] {
+        return Err(PyValueError::new_err(format!(
+            "seeds has shape {:?}, expected ({n}, {dof})",
+            s.shape()
+        )));
+    }
+    if !t.iter().chain(s.iter()).all(|v| v.is_finite()) {
+        return Err(PyValueError::new_err("targets and seeds must be finite"));
+    }
+    let flat: Vec<f64> = t.iter().copied().collect();
+    let seed: Vec<f64> = s.iter().copied().collect();
+    let opt = NumericOptions {
+        max_iters,
+        tol,
+        ..NumericOptions::default()
+    };
+    let (q, ok) = py.detach(|| {
+        let mut q = vec![0.0; n * dof];
+        let mut ok = vec![false; n];
+        chain.ik_near_batch(&flat, &seed, &opt, &mut q, &mut ok);
+        (q, ok)
+    });
+    let q = Array2::from_shape_vec((n, dof), q).expect("shape matches buffer");
+    Ok((q.into_pyarray(py), Array1::from_vec(ok).into_pyarray(py)))
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(chain_fk, m)?)?;
     m.add_function(wrap_pyfunction!(numeric_ik, m)?)?;
+    m.add_function(wrap_pyfunction!(numeric_ik_near, m)?)?;
     Ok(())
 }

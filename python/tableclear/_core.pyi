@@ -301,3 +301,19 @@ def numeric_ik(
     """Distinct solutions (N, max_solutions, D) (unused slots NaN) and counts (N,) for tip
     poses (N, 4, 4) of a 6- or 7-joint chain, by Levenberg-Marquardt from deterministic
     seeds; each re-checked by FK within ``tol`` m and rad. ValueError on bad arguments."""
+
+def numeric_ik_near(
+    origins: npt.NDArray[np.float64],
+    axes: npt.NDArray[np.float64],
+    prismatic: npt.NDArray[np.bool_],
+    tip: npt.NDArray[np.float64],
+    lower: npt.NDArray[np.float64],
+    upper: npt.NDArray[np.float64],
+    targets: npt.NDArray[np.float64],
+    seeds: npt.NDArray[np.float64],
+    max_iters: int = 20,
+    tol: float = 1e-6,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.bool_]]:
+    """One solution per tip pose (N, 4, 4), by Levenberg-Marquardt from its own seed (N, D)
+    alone (tracking a branch to a nearby pose): q (N, D) (NaN where none) and found (N,);
+    each re-checked by FK within ``tol`` m and rad. ValueError on bad arguments."""

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from tableclear import _core
-from tableclear.reachability.collision import CapsuleModel
+from tableclear.reachability.collision import CapsuleModel, dh_frames
 from tableclear.reachability.objects import (
     BOX,
     CYLINDER,
@@ -428,7 +428,10 @@ def test_folded_wrist_is_a_self_collision_and_home_is_not() -> None:
 
 
 def test_padded_home_rule_drops_only_pairs_that_never_collide() -> None:
-    strict = {tuple(p) for p in self_collision_pairs(CAPS, DH, CHECKER.home, padding=0.0)}
+    strict = {
+        tuple(p)
+        for p in self_collision_pairs(CAPS, dh_frames(DH, CHECKER.home[None])[0], padding=0.0)
+    }
     padded = {tuple(p) for p in CHECKER.self_pairs}
     dropped = strict - padded
     names = {(CAPS.names[i], CAPS.names[j]) for i, j in dropped}

@@ -165,7 +165,7 @@ def test_every_vector_unit_gives_the_same_bits_and_the_scalar_inverse_the_same_s
 
     rng = np.random.default_rng(5)
     t = KIN.fk(rng.uniform(-np.pi, np.pi, size=(501, 6)))
-    args = (KIN._dh, t, KIN._lower, KIN._upper, KIN.tol)
+    args = (KIN._dh, t, KIN.lower, KIN.upper, KIN.tol)
     isas = _core.ik_isas()
     assert isas[-2:] == ["baseline", "scalar"]
     q, valid = _core.ur_ik(*args)

@@ -12,7 +12,9 @@ import typer
 from rich.table import Table
 
 from tableclear.cli._app import app, console
-from tableclear.robot import ArmKinematics, RobotModel, load_robot
+from tableclear.robot import RobotModel, load_robot
+from tableclear.robot.kinematics import kinematics_of
+from tableclear.robot.model import UrdfArmSpec
 from tableclear.robot.presets import preset_names, preset_reach
 from tableclear.scene.library import ObjectClass, ObjectLibrary, load_library
 
@@ -24,18 +26,23 @@ app.add_typer(robot_app, name="robot")
 
 def robot_summary(robot: RobotModel) -> Table:
     """A table of the robot's main figures."""
-    kin = ArmKinematics.of(robot)
+    kin = kinematics_of(robot)
     t = Table(title=f"robot {robot.name}", show_header=False)
-    arm = f"{robot.arm.model}, reach {kin.reach():.3f} m (shoulder to wrist)"
-    if robot.arm.model.lower() in preset_names():
-        arm += f"; datasheet reach {preset_reach(robot.arm.model):.2f} m"
+    if isinstance(robot.arm, UrdfArmSpec):
+        c = robot.arm.chain
+        arm = (
+            f"{robot.arm.model} from {c.source} ({c.base_link} -> {c.tip_link}, {c.dof} joints), "
+            f"reach bound {kin.reach():.3f} m (first to last joint)"
+        )
+    else:
+        arm = f"{robot.arm.model}, reach {kin.reach():.3f} m (shoulder to wrist)"
+        if robot.arm.model.lower() in preset_names():
+            arm += f"; datasheet reach {preset_reach(robot.arm.model):.2f} m"
     t.add_row("arm", arm)
-    t.add_row(
-        "joint speed", ", ".join(f"{np.degrees(v):.0f}" for v in robot.arm.max_velocity) + " deg/s"
-    )
+    t.add_row("joint speed", ", ".join(f"{np.degrees(v):.0f}" for v in kin.velocity) + " deg/s")
     t.add_row(
         "joint accel / jerk",
-        f"{max(robot.arm.max_acceleration):g} rad/s², {max(robot.arm.max_jerk):g} rad/s³",
+        f"{max(kin.acceleration):g} rad/s², {max(kin.jerk):g} rad/s³",
     )
     m = robot.arm.mount.position
     t.add_row("arm mount (base frame)", f"x {m[0]:.3f}, y {m[1]:.3f}, z {m[2]:.3f} m")

@@ -34,6 +34,7 @@ from tableclear.reachability.objects import (
     payload_box,
     scene_boxes,
 )
+from tableclear.robot.kinematics import kinematics_of
 from tableclear.robot.model import RobotModel
 from tableclear.scene.library import ObjectLibrary
 from tableclear.scene.schema import Scene
@@ -77,7 +78,7 @@ class PickMotions:
     T_world_arm
         (A, 4, 4) arm base frame in the world.
     q_pre, q_grasp, q_lift
-        (A, 6) joint configurations along the pick.
+        (A, D) joint configurations along the pick.
     tray
         (A,) tray release branch.
     T_object_tcp
@@ -108,7 +109,7 @@ class PickMotions:
         """The motions of candidate rows: grasp pose ``src`` (owned by ``grasp_of[src]`` =
         (scene object, grasp name)), candidate ``row`` of it, at ``base_pose`` (A, 3)."""
         n = len(obj)
-        q = np.zeros((3, n, 6))
+        q = np.zeros((3, n, kinematics_of(robot).dof))
         tray = np.zeros(n, dtype=np.int64)
         for i in np.unique(src):
             sel = np.flatnonzero(src == i)
@@ -145,9 +146,9 @@ def plan_motions(costs: CostModel, actions: list[int]) -> PickMotions:
     return PickMotions(
         obj=obj,
         T_world_arm=T_world_base @ costs.robot.T_base_arm,
-        q_pre=costs.action_q_pre[a].reshape(-1, 6),
-        q_grasp=costs.action_q[a].reshape(-1, 6),
-        q_lift=costs.action_q_lift[a].reshape(-1, 6),
+        q_pre=costs.action_q_pre[a].reshape(len(a), -1),
+        q_grasp=costs.action_q[a].reshape(len(a), -1),
+        q_lift=costs.action_q_lift[a].reshape(len(a), -1),
         tray=costs.action_tray[a],
         T_object_tcp=invert(T_world_object) @ costs.action_T_world_tcp[a].reshape(-1, 4, 4),
     )

@@ -23,6 +23,7 @@ from tableclear.planning.problem_npz import (
     is_npz,
     write_columns,
 )
+from tableclear.robot.model import RobotModel, UrdfArmSpec
 
 if TYPE_CHECKING:
     from tableclear.costs.problem import CostModel
@@ -31,7 +32,6 @@ if TYPE_CHECKING:
 def _geometry_fields(costs: CostModel) -> dict[str, Any]:
     """The problem's top-level geometry: bases, objects, the robot's frames, grid, warnings."""
     rob, scene = costs.robot, costs.scene
-    arm = rob.arm
     objects = [
         {
             "index": n,
@@ -47,14 +47,7 @@ def _geometry_fields(costs: CostModel) -> dict[str, Any]:
         "unreachable": [
             {"id": o.id, "class": o.class_name, "reason": o.reason} for o in costs.unreachable
         ],
-        "robot": {
-            "name": rob.name,
-            "mount": pose_to_list(rob.T_base_arm),
-            "tcp": pose_to_list(rob.T_flange_tcp),
-            "dh": arm.dh.model_dump(),
-            "lower": list(arm.lower),
-            "upper": list(arm.upper),
-        },
+        "robot": _robot_fields(rob),
         "start": [float(x) for x in scene.robot.start],
         "grid": {"lambda": costs.grid.lam, "phi_deg": float(np.degrees(costs.grid.phi))},
         "nav_closed": costs.nav_closed,
@@ -62,6 +55,31 @@ def _geometry_fields(costs: CostModel) -> dict[str, Any]:
         "warnings": list(costs.warnings),
         "generator": f"tableclear {__version__}",
     }
+
+
+def _robot_fields(rob: RobotModel) -> dict[str, Any]:
+    """The ``robot`` block: its name, mount and TCP, and the arm (a UR arm's DH lengths, or
+    a URDF arm's file, links and chain digest), with the joint limits."""
+    out: dict[str, Any] = {
+        "name": rob.name,
+        "mount": pose_to_list(rob.T_base_arm),
+        "tcp": pose_to_list(rob.T_flange_tcp),
+    }
+    arm = rob.arm
+    if isinstance(arm, UrdfArmSpec):
+        c = arm.chain
+        out["urdf"] = {
+            "file": arm.urdf,
+            "base_link": arm.base_link,
+            "tip_link": arm.tip_link,
+            "joints": list(c.joint_names),
+            "digest": c.digest(),
+        }
+        out["lower"], out["upper"] = [float(x) for x in c.lower], [float(x) for x in c.upper]
+    else:
+        out["dh"] = arm.dh.model_dump()
+        out["lower"], out["upper"] = list(arm.lower), list(arm.upper)
+    return out
 
 
 def _tray_fields(costs: CostModel) -> dict[str, Any]:

@@ -27,7 +27,7 @@ import numpy as np
 from tableclear.errors import UserInputError
 from tableclear.geometry import FloatArray, invert
 from tableclear.robot._derived import derived
-from tableclear.robot.kinematics import ArmKinematics
+from tableclear.robot.kinematics import kinematics_of
 from tableclear.robot.model import RobotModel
 
 
@@ -86,15 +86,15 @@ class GraspTimer:
     Attributes
     ----------
     home
-        (6,) home configuration.
+        (D,) home configuration (D joints: 6 for a UR arm).
     tray_q
-        (T, 6) IK branches of the tray release pose (representations nearest home).
+        (T, D) IK branches of the tray release pose (representations nearest home).
     tray_home_time
         (T,) time of the leg tray → home for each tray branch, s.
     v, a, j
-        (6,) joint speed, acceleration and jerk limits.
+        (D,) joint speed, acceleration and jerk limits.
     lower, upper
-        (6,) joint position limits, rad.
+        (D,) joint position limits, rad.
     """
 
     robot: RobotModel
@@ -115,10 +115,9 @@ class GraspTimer:
 
     @classmethod
     def _build(cls, robot: RobotModel) -> GraspTimer:
-        kin = ArmKinematics.of(robot)
-        arm = robot.arm
-        lower, upper = np.asarray(arm.lower), np.asarray(arm.upper)
-        home = np.asarray(arm.home, dtype=np.float64)
+        kin = kinematics_of(robot)
+        lower, upper = kin.lower.copy(), kin.upper.copy()
+        home = kin.home.copy()
         T_base_tcp = robot.tray.place.matrix
         T_arm_flange = invert(robot.T_base_arm) @ T_base_tcp @ invert(robot.T_flange_tcp)
         sols = kin.ik(T_arm_flange)
@@ -129,10 +128,7 @@ class GraspTimer:
                 "fix tray.place in the robot file"
             )
         tray = nearest_equivalent(tray, home, lower, upper)
-        v, a, j = (
-            np.asarray(x, dtype=np.float64)
-            for x in (arm.max_velocity, arm.max_acceleration, arm.max_jerk)
-        )
+        v, a, j = (x.copy() for x in (kin.velocity, kin.acceleration, kin.jerk))
         t_home = scurve_time(home - tray, v, a, j).max(axis=-1)
         arrays = [home, tray, t_home, v, a, j, lower, upper]
         for x in arrays:
@@ -140,7 +136,7 @@ class GraspTimer:
         return cls(robot, *arrays)
 
     def leg(self, q0: FloatArray, q1: FloatArray) -> FloatArray:
-        """Duration of rest-to-rest joint moves q0 → q1 (..., 6) → (...), s."""
+        """Duration of rest-to-rest joint moves q0 → q1 (..., D) → (...), s."""
         d = np.abs(np.asarray(q1) - np.asarray(q0))
         # The single-axis time grows with the distance, so among joints sharing the same
         # limits only the longest move matters: one S-curve per group instead of per joint.
@@ -155,7 +151,7 @@ class GraspTimer:
     def _groups(self) -> list[tuple[list[int], tuple[float, float, float]]]:
         # Joints with equal limits, found once per timer (leg() runs per batch of moves).
         groups: dict[tuple[float, float, float], list[int]] = {}
-        for i in range(6):
+        for i in range(len(self.v)):
             groups.setdefault((float(self.v[i]), float(self.a[i]), float(self.j[i])), []).append(i)
         return [(cols, lim) for lim, cols in groups.items()]
 
@@ -164,7 +160,7 @@ class GraspTimer:
     ) -> tuple[FloatArray, np.ndarray[tuple[int, ...], np.dtype[np.int64]]]:
         """Pick times (...) and the best tray branch for configurations already unwrapped.
 
-        ``q_pre``, ``q_grasp`` and ``q_lift`` (..., 6) must be the representations the arm
+        ``q_pre``, ``q_grasp`` and ``q_lift`` (..., D) must be the representations the arm
         moves through (see :func:`nearest_equivalent`).
         """
         g = self.robot.gripper
@@ -207,20 +203,21 @@ def ruckig_trajectory(
     """
     from ruckig import InputParameter, Result, Ruckig, Synchronization, Trajectory
 
-    arm = robot.arm
-    otg = Ruckig(6)
-    inp = InputParameter(6)
+    kin = kinematics_of(robot)
+    d = kin.dof
+    otg = Ruckig(d)
+    inp = InputParameter(d)
     inp.current_position = [float(x) for x in q0]
     inp.target_position = [float(x) for x in q1]
-    inp.current_velocity = [0.0] * 6
-    inp.current_acceleration = [0.0] * 6
-    inp.target_velocity = [0.0] * 6
-    inp.target_acceleration = [0.0] * 6
-    inp.max_velocity = [x * factor for x in arm.max_velocity]
-    inp.max_acceleration = [x * factor**2 for x in arm.max_acceleration]
-    inp.max_jerk = [x * factor**3 for x in arm.max_jerk]
+    inp.current_velocity = [0.0] * d
+    inp.current_acceleration = [0.0] * d
+    inp.target_velocity = [0.0] * d
+    inp.target_acceleration = [0.0] * d
+    inp.max_velocity = [float(x) * factor for x in kin.velocity]
+    inp.max_acceleration = [float(x) * factor**2 for x in kin.acceleration]
+    inp.max_jerk = [float(x) * factor**3 for x in kin.jerk]
     inp.synchronization = Synchronization.Phase
-    traj = Trajectory(6)
+    traj = Trajectory(d)
     res = otg.calculate(inp, traj)
     if res not in (Result.Working, Result.Finished):
         raise RuntimeError(

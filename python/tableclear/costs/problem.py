@@ -40,6 +40,7 @@ from tableclear.errors import UserInputError
 from tableclear.geometry import FloatArray, IntArray
 from tableclear.reachability.cache import NpzCache
 from tableclear.reachability.candidates import GridSpec, Region, grid_budget_problem
+from tableclear.robot.kinematics import kinematics_of
 from tableclear.robot.model import RobotModel, default_robot
 from tableclear.scene.library import ObjectLibrary, default_library
 from tableclear.scene.schema import Scene
@@ -281,6 +282,7 @@ def compute_costs(
     nav, start_nav, closed, drops = navigation_stage(scene, poses.world, bases, close_nav, warnings)
     lap("navigation")
     seconds["total"] = clock[-1] - clock[0]
+    dof = kinematics_of(rob).dof
 
     return CostModel(
         grid=grid,
@@ -292,7 +294,7 @@ def compute_costs(
         action_object=problem_object[rows.obj],
         action_base=base_of.ravel().astype(np.int64),
         action_grasp=[reach.owners[i][1] for i in rows.src],
-        action_q=np.asarray(a_q, dtype=np.float64).reshape(-1, 6),
+        action_q=np.asarray(a_q, dtype=np.float64).reshape(-1, dof),
         action_time=rows.time.astype(np.float64),
         action_manipulability=np.asarray(a_m, dtype=np.float64),
         action_T_world_tcp=np.asarray(
@@ -301,8 +303,8 @@ def compute_costs(
         nav=nav,
         start_nav=start_nav,
         nav_closed=closed,
-        action_q_pre=np.asarray(a_pre, dtype=np.float64).reshape(-1, 6),
-        action_q_lift=np.asarray(a_lift, dtype=np.float64).reshape(-1, 6),
+        action_q_pre=np.asarray(a_pre, dtype=np.float64).reshape(-1, dof),
+        action_q_lift=np.asarray(a_lift, dtype=np.float64).reshape(-1, dof),
         action_tray=np.asarray(a_tray, dtype=np.int64),
         action_blockers=blockers,
         collisions=collisions,

@@ -200,7 +200,7 @@ class ArmLeg:
     Attributes
     ----------
     q0, q1
-        Start and goal configurations (6,), rad.
+        Start and goal configurations (D,), rad.
     duration
         Executed duration (with the speed factor), s.
     """
@@ -212,12 +212,12 @@ class ArmLeg:
     _trajectory: object
 
     def positions(self, t: FloatArray) -> FloatArray:
-        """Joint positions (n, 6) at times ``t`` since the leg's start (clamped to it)."""
+        """Joint positions (n, D) at times ``t`` since the leg's start (clamped to it)."""
         tt = np.clip(np.atleast_1d(np.asarray(t, dtype=np.float64)), 0.0, self.duration)
         traj = self._trajectory
         if traj is None:
             return np.tile(np.asarray(self.q1), (len(tt), 1))
-        out = np.empty((len(tt), 6))
+        out = np.empty((len(tt), len(self.q1)))
         for i, ti in enumerate(tt):
             pos, _, _ = traj.at_time(float(ti))  # type: ignore[attr-defined]
             out[i] = pos

@@ -41,6 +41,7 @@ from tableclear.planning import Plan, Problem
 from tableclear.planning.problem import Action, Dropoff
 from tableclear.reachability.candidates import GraspCandidates, grasp_candidates
 from tableclear.reachability.objects import ObjectObstacles, PickChecker, grasp_payload
+from tableclear.robot.kinematics import kinematics_of
 from tableclear.scene.library import ObjectLibrary, default_library
 from tableclear.scene.schema import Scene, SceneObject
 
@@ -62,7 +63,7 @@ class ObjectActions:
     time
         (A,) pick times, s.
     q_pre, q_grasp, q_lift
-        (A, 6) joint configurations of the pick, or None when only the plan's costs are known
+        (A, D) joint configurations of the pick, or None when only the plan's costs are known
         (actions taken from a :class:`CostModel`, which keeps only the grasp configuration).
     tray
         (A,) tray release branch of each pick, or None (as above).
@@ -248,7 +249,7 @@ def refine_actions(
 
     def stack(attr: str) -> FloatArray:
         if not rows:
-            return np.zeros((0, 6))
+            return np.zeros((0, kinematics_of(costs.robot).dof))
         return np.array([getattr(cands[gi], attr)[r] for _, gi, r in rows], dtype=np.float64)
 
     return ObjectActions(

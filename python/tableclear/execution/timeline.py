@@ -9,11 +9,11 @@ import numpy as np
 
 from tableclear.execution.records import Sample
 from tableclear.geometry import FloatArray, planar_matrix
-from tableclear.robot.kinematics import ArmKinematics
+from tableclear.robot.kinematics import kinematics_of
 from tableclear.robot.model import RobotModel
 
 Motion = Callable[[FloatArray], FloatArray]
-"""Times since a motion's start (n,) → base poses (n, 3) or joint positions (n, 6)."""
+"""Times since a motion's start (n,) → base poses (n, 3) or joint positions (n, D)."""
 
 
 class Timeline:
@@ -21,13 +21,13 @@ class Timeline:
 
     def __init__(self, robot: RobotModel, dt: float) -> None:
         self.robot = robot
-        self.kin = ArmKinematics.of(robot)
+        self.kin = kinematics_of(robot)
         self.dt = dt
         self.samples: list[Sample] = []
         self._next = 0.0
 
     def tcp_xy(self, pose: FloatArray, q: FloatArray) -> FloatArray:
-        """(n, 2) gripper positions of base poses (n, 3) and arm configurations (n, 6)."""
+        """(n, 2) gripper positions of base poses (n, 3) and arm configurations (n, D)."""
         T_arm_flange = self.kin.fk(np.atleast_2d(q))
         T_world_base = planar_matrix(pose[..., 0], pose[..., 1], pose[..., 2]).reshape(-1, 4, 4)
         rob = self.robot

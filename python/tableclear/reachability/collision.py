@@ -14,6 +14,7 @@ import numpy as np
 
 from tableclear import _core
 from tableclear.geometry import BoolArray, FloatArray
+from tableclear.robot.kinematics import ArmKinematics, ChainKinematics, Kinematics
 from tableclear.robot.model import RobotModel
 
 _ALPHA = np.array([np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0])
@@ -105,7 +106,7 @@ class CapsuleModel:
 
     def clear(
         self,
-        dh: FloatArray,
+        kin: Kinematics | FloatArray,
         samples: FloatArray,
         T_table_arm: FloatArray,
         T_base_arm: FloatArray,
@@ -116,10 +117,10 @@ class CapsuleModel:
 
         Parameters
         ----------
-        dh
-            UR DH lengths.
+        kin
+            The arm's kinematics (or a UR arm's six DH lengths).
         samples
-            (M, S, 6) configurations, S per row (a motion's samples).
+            (M, S, D) configurations, S per row (a motion's samples).
         T_table_arm
             (M, 4, 4) pose of the arm base in the table box's frame, per row.
         T_base_arm
@@ -128,8 +129,7 @@ class CapsuleModel:
             (lo, hi) corners of each box in its frame.
         """
         f = np.ascontiguousarray
-        out: BoolArray = _core.capsules_clear(
-            f(dh, dtype=np.float64),
+        rest = (
             f(samples, dtype=np.float64),
             f(T_table_arm, dtype=np.float64),
             f(T_base_arm, dtype=np.float64),
@@ -140,4 +140,10 @@ class CapsuleModel:
             f(base_box[0], dtype=np.float64),
             f(base_box[1], dtype=np.float64),
         )
+        out: BoolArray
+        if isinstance(kin, ChainKinematics):
+            out = _core.capsules_clear_chain(*kin.arrays, *rest)
+        else:
+            dh = kin.dh if isinstance(kin, ArmKinematics) else kin
+            out = _core.capsules_clear(f(dh, dtype=np.float64), *rest)
         return out

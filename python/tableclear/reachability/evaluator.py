@@ -13,9 +13,9 @@ import numpy.typing as npt
 
 from tableclear.costs.grasp import GraspTimer, nearest_equivalent
 from tableclear.geometry import FloatArray, IntArray, invert, planar_matrix
-from tableclear.reachability.collision import CapsuleModel, dh_frames
+from tableclear.reachability.collision import CapsuleModel
 from tableclear.reachability.grid import GridSpec, Region
-from tableclear.robot.kinematics import ArmKinematics
+from tableclear.robot.kinematics import kinematics_of
 from tableclear.robot.model import RobotModel
 from tableclear.scene.schema import Table
 
@@ -41,9 +41,9 @@ class GraspCandidates:
     index
         (M, 3) grid indices (i, j, k) of the base poses.
     q_pre, q_grasp, q_lift
-        (M, 6) joint configurations along the pick (the representations the arm moves through).
+        (M, D) joint configurations along the pick (the representations the arm moves through).
     branch
-        (M,) IK branch slot (see :class:`tableclear.robot.IkSolutions`).
+        (M,) IK slot of the grasp's solution (see :class:`tableclear.robot.IkSolutions`).
     tray
         (M,) tray release branch used by the timed pick.
     time
@@ -78,9 +78,9 @@ class GraspCandidates:
         return out
 
     @classmethod
-    def empty(cls) -> GraspCandidates:
+    def empty(cls, dof: int = 6) -> GraspCandidates:
         """No candidate at all (a grasp evaluated nowhere: an empty region)."""
-        z6 = np.zeros((0, 6))
+        z6 = np.zeros((0, dof))
         zi = np.zeros(0, dtype=np.int64)
         return cls(
             np.zeros((0, 3), dtype=np.int64), z6, z6, z6, zi, zi, np.zeros(0), np.zeros(0), 0, 0
@@ -126,18 +126,6 @@ def _rects_overlap(
     return ~sep
 
 
-def _manipulability(frames: FloatArray, T_flange_tcp: FloatArray) -> FloatArray:
-    """|det J| of the geometric Jacobian at the TCP for DH frames (N, 7, 4, 4)."""
-    p_tcp = (frames[:, 6] @ T_flange_tcp)[:, :3, 3]
-    z = frames[:, :6, :3, 2]
-    p = frames[:, :6, :3, 3]
-    jac = np.empty((len(frames), 6, 6))
-    jac[:, :3, :] = np.swapaxes(np.cross(z, p_tcp[:, None, :] - p), 1, 2)
-    jac[:, 3:, :] = np.swapaxes(z, 1, 2)
-    out: FloatArray = np.abs(np.linalg.det(jac))
-    return out
-
-
 class CandidateEvaluator:
     """Evaluates grasp poses on the base grid for one robot, table and grid.
 
@@ -165,7 +153,7 @@ class CandidateEvaluator:
         self.grid = grid
         self.region_idx = None if region is None else region.indices(grid)
         self._region_hit: npt.NDArray[np.bool_] | None = None
-        self.kin = ArmKinematics.of(robot)
+        self.kin = kinematics_of(robot)
         self.timer = GraspTimer.of(robot)
         self.caps = CapsuleModel.of(robot)
         self.sweeper = None
@@ -178,12 +166,12 @@ class CandidateEvaluator:
         self.T_base_arm = robot.T_base_arm
         self.T_flange_tcp = robot.T_flange_tcp
         self.T_tcp_flange = invert(robot.T_flange_tcp)
-        dh = robot.arm.dh
-        # Any IK solution has its wrist centre (frame 5) within this distance of the shoulder
-        # point (frame 1 origin): the planar 2R chain plus the d4 offset reach frame 4, and
-        # frame 5 is d5 further. An exact bound, so the prefilter drops no reachable pose.
-        self.wrist_reach = float(np.hypot(abs(dh.a2) + abs(dh.a3), dh.d4) + dh.d5)
-        self.mount_offset = float(np.hypot(*self.T_base_arm[:2, 3]))
+        # Any IK solution has the flange point ``reach_c`` (a UR arm's wrist centre) within
+        # ``wrist_reach`` of the arm-base point ``reach_p`` (the shoulder): an exact bound, so
+        # the prefilter drops no reachable pose (Kinematics.reach_bound).
+        self.reach_p, self.reach_c, self.wrist_reach = self.kin.reach_bound()
+        self.p01_base = self.T_base_arm @ np.r_[self.reach_p, 1.0]
+        self.mount_offset = float(np.hypot(self.p01_base[0], self.p01_base[1]))
         # The table as a solid block from the floor to its top, in the table frame; the
         # mobile base's body as a box over its footprint, in the base frame.
         t, b = table, robot.base
@@ -203,9 +191,9 @@ class CandidateEvaluator:
     ) -> IntArray:
         """Grid indices (M, 3) within the exact reach bound of a grasp, footprint off the table;
         ``allowed`` (one per region pose) restricts the region's poses further."""
-        g, dh = self.grid, self.robot.arm.dh
+        g = self.grid
         T_world_flange = T_world_tcp @ self.T_tcp_flange
-        p05 = T_world_flange[:3, 3] - dh.d6 * T_world_flange[:3, 2]
+        p05 = T_world_flange[:3, :3] @ self.reach_c + T_world_flange[:3, 3]
         r = self.wrist_reach + self.mount_offset
         region_hit = None
         if self.region_idx is not None:
@@ -227,8 +215,8 @@ class CandidateEvaluator:
                 [np.repeat(gx, g.n_yaw), np.repeat(gy, g.n_yaw), np.tile(k, len(gx))]
             ).astype(np.int64)
         pose = g.pose(idx[:, 0], idx[:, 1], idx[:, 2])
-        # Shoulder point (frame 1 origin) in the world, exactly, for every pose.
-        p01_base = self.T_base_arm @ np.array([0.0, 0.0, dh.d1, 1.0])
+        # Shoulder point (a UR arm's frame 1 origin) in the world, exactly, for every pose.
+        p01_base = self.p01_base
         c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
         p01 = np.column_stack(
             [
@@ -301,31 +289,13 @@ class CandidateEvaluator:
         n_reach = np.bincount(owner[reach], minlength=len(T_world_tcps))
         r = np.flatnonzero(reach)
         idx, owner, T_world_tcp, T_arm_world = idx[r], owner[r], T_world_tcp[r], T_arm_world[r]
-        qg, vg = sol.q[r], sol.valid[r]
-
-        g = self.robot.gripper
-        T_pre = np.eye(4)
-        T_pre[2, 3] = -g.pregrasp_offset
-        T_lift = np.eye(4)
-        T_lift[2, 3] = g.lift_height
         n = len(r)
-        both = self.kin.ik(
-            np.concatenate(
-                [
-                    T_arm_world @ T_world_tcp @ T_pre @ self.T_tcp_flange,
-                    T_arm_world @ T_lift @ T_world_tcp @ self.T_tcp_flange,
-                ]
-            )
-        )
-        qp, vp = both.q[:n], both.valid[:n]
-        ql, vl = both.q[n:], both.valid[n:]
+        pr, ps, qp, qg, ql = self._branches(sol.q[r], sol.valid[r], T_arm_world, T_world_tcp)
 
         lo, hi = self.timer.lower, self.timer.upper
-        # Work on the (row, slot) pairs where all three poses have that branch.
-        pr, ps = np.nonzero(vg & vp & vl)
-        qp2 = nearest_equivalent(qp[pr, ps], self.timer.home, lo, hi)
-        qg2 = nearest_equivalent(qg[pr, ps], qp2, lo, hi)
-        ql2 = nearest_equivalent(ql[pr, ps], qg2, lo, hi)
+        qp2 = nearest_equivalent(qp, self.timer.home, lo, hi)
+        qg2 = nearest_equivalent(qg, qp2, lo, hi)
+        ql2 = nearest_equivalent(ql, qg2, lo, hi)
         smooth = (np.abs(qg2 - qp2).max(-1) < MAX_JOINT_STEP) & (
             np.abs(ql2 - qg2).max(-1) < MAX_JOINT_STEP
         )
@@ -359,8 +329,7 @@ class CandidateEvaluator:
         keep = np.flatnonzero(chosen >= 0)
         c = chosen[keep]
         q_grasp = qg2[c]
-        frames = dh_frames(self.robot.arm.dh.array(), q_grasp)
-        manip = _manipulability(frames, self.T_flange_tcp) if len(keep) else np.zeros(0)
+        manip = self.kin.manipulability(q_grasp, self.T_flange_tcp)
         out = []
         for i in range(len(T_world_tcps)):
             m = owner[keep] == i
@@ -379,6 +348,44 @@ class CandidateEvaluator:
                 )
             )
         return out
+
+    def _branches(
+        self,
+        q: FloatArray,
+        valid: npt.NDArray[np.bool_],
+        T_arm_world: FloatArray,
+        T_world_tcp: FloatArray,
+    ) -> tuple[IntArray, IntArray, FloatArray, FloatArray, FloatArray]:
+        """The (row, slot) pairs of grasp solutions whose pre-grasp and lift poses are solved
+        on the same branch, with their raw configurations ``(rows, slots, q_pre, q_grasp,
+        q_lift)``.
+
+        A UR arm's slots are branches: the pre-grasp and lift poses are solved for every
+        branch, and a pair needs the same slot at all three. A URDF arm's slots are not: the
+        pre-grasp and lift poses are solved from each grasp solution (tracking IK), which
+        stays on its branch for a 10 cm move.
+        """
+        g = self.robot.gripper
+        T_pre = np.eye(4)
+        T_pre[2, 3] = -g.pregrasp_offset
+        T_lift = np.eye(4)
+        T_lift[2, 3] = g.lift_height
+        pre = T_arm_world @ T_world_tcp @ T_pre @ self.T_tcp_flange
+        lift = T_arm_world @ T_lift @ T_world_tcp @ self.T_tcp_flange
+        if self.kin.consistent_slots:
+            n = len(q)
+            both = self.kin.ik(np.concatenate([pre, lift]))
+            qp, vp = both.q[:n], both.valid[:n]
+            ql, vl = both.q[n:], both.valid[n:]
+            # Work on the (row, slot) pairs where all three poses have that branch.
+            pr, ps = np.nonzero(valid & vp & vl)
+            return pr, ps, qp[pr, ps], q[pr, ps], ql[pr, ps]
+        pr, ps = np.nonzero(valid)
+        qg = q[pr, ps]
+        qp, okp = self.kin.ik_near(pre[pr], qg)
+        ql, okl = self.kin.ik_near(lift[pr], qg)
+        ok = okp & okl
+        return pr[ok], ps[ok], qp[ok], qg[ok], ql[ok]
 
     def _swept_clear(
         self,
@@ -432,9 +439,9 @@ class CandidateEvaluator:
         interp = q_pre[:, None, :] + s[None, :, None] * (q_grasp - q_pre)[:, None, :]
         samples = np.concatenate(
             [q_pre[:, None], interp, q_grasp[:, None], q_lift[:, None]], axis=1
-        )  # (m, S, 6)
+        )  # (m, S, D)
         # Straightness: TCP at the interior samples vs the line pre-grasp -> grasp (arm frame).
-        interior = samples[:, 1 : 1 + APPROACH_SAMPLES].reshape(-1, 6)
+        interior = samples[:, 1 : 1 + APPROACH_SAMPLES].reshape(-1, q_pre.shape[-1])
         T_arm_flange = self.kin.fk(np.ascontiguousarray(interior)).reshape(m, -1, 4, 4)
         tcp = (T_arm_flange @ self.T_flange_tcp)[..., :3, 3]
         T_arm_tcp = T_arm_world @ T_world_tcp
@@ -449,7 +456,7 @@ class CandidateEvaluator:
         rows = np.flatnonzero(ok)
         T_table_arm = invert(self.table.T_world_table) @ invert(T_arm_world[rows])
         ok[rows] = self.caps.clear(
-            self.robot.arm.dh.array(),
+            self.kin,
             samples[rows],
             T_table_arm,
             self.T_base_arm,

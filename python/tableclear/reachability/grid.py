@@ -49,10 +49,15 @@ SECONDS_PER_GRID_POSE = 3e-4
 
 
 def reach_radius(robot: RobotModel) -> float:
-    """Farthest horizontal distance from a base pose to a wrist centre it can reach, m."""
-    dh = robot.arm.dh
-    wrist = float(np.hypot(abs(dh.a2) + abs(dh.a3), dh.d4) + dh.d5)
-    return wrist + float(np.hypot(*robot.T_base_arm[:2, 3]))
+    """Farthest horizontal distance from a base pose to the point of the flange that the
+    arm's reach bound is about (a UR arm's wrist centre), m: the bound's radius plus the
+    horizontal offset of its centre from the base (see
+    :meth:`~tableclear.robot.kinematics.Kinematics.reach_bound`)."""
+    from tableclear.robot.kinematics import kinematics_of
+
+    p, _, r = kinematics_of(robot).reach_bound()
+    centre = robot.T_base_arm @ np.r_[p, 1.0]
+    return r + float(np.hypot(centre[0], centre[1]))
 
 
 def grid_budget_problem(

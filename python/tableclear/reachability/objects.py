@@ -35,6 +35,7 @@ closed capsules are placed at the grasp width for the whole leg).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import combinations
@@ -46,7 +47,7 @@ from tableclear import _core
 from tableclear.costs.grasp import GraspTimer
 from tableclear.geometry import FloatArray, IntArray, invert, planar_matrix
 from tableclear.reachability.cache import NpzCache
-from tableclear.reachability.collision import CapsuleModel, dh_frames
+from tableclear.reachability.collision import CapsuleModel
 
 # The obstacle and payload helpers live in their own module; re-exported here.
 from tableclear.reachability.obstacles import (
@@ -63,6 +64,7 @@ from tableclear.reachability.obstacles import (
     table_box,
 )
 from tableclear.robot._derived import derived
+from tableclear.robot.kinematics import ChainKinematics, kinematics_of
 from tableclear.robot.model import RobotModel
 from tableclear.scene.library import ObjectLibrary, default_library
 from tableclear.scene.schema import Scene
@@ -96,12 +98,15 @@ ACM_PADDING = 0.01
 
 
 def self_collision_pairs(
-    caps: CapsuleModel, dh: FloatArray, home: FloatArray, padding: float = ACM_PADDING
+    caps: CapsuleModel, frames: FloatArray, padding: float = ACM_PADDING
 ) -> IntArray:
     """(P, 2) capsule index pairs checked for self-collision.
 
+    ``frames`` (D + 1, 4, 4) are the arm's link frames at home
+    (:meth:`~tableclear.robot.kinematics.Kinematics.frames`).
+
     The usual automatic allowed-collision rule: every pair except capsules in the same or
-    adjacent DH frames (neighbouring links always touch at their joint) and pairs that touch
+    adjacent link frames (neighbouring links always touch at their joint) and pairs that touch
     at the home configuration, with ``padding`` (they are in contact by construction). For
     the shipped UR5e model the padding drops exactly three pairs, each never in collision
     for any joint angles, as the DH structure shows (``tests/reachability``, which also
@@ -111,7 +116,7 @@ def self_collision_pairs(
     gripper body (at least ``d6`` = 0.0996 m vs radii 0.095). Checking them would only cost
     time: they sit within a few mm of contact along every motion.
     """
-    f = dh_frames(dh, np.asarray(home, dtype=np.float64)[None])[0]
+    f = np.asarray(frames, dtype=np.float64)
     a = np.einsum("cij,cj->ci", f[caps.frame], np.c_[caps.a, np.ones(len(caps.a))])[:, :3]
     b = np.einsum("cij,cj->ci", f[caps.frame], np.c_[caps.b, np.ones(len(caps.b))])[:, :3]
     out = []
@@ -144,7 +149,7 @@ class PickActions:
     T_world_arm
         (A, 4, 4) pose of the arm's DH base frame in the world.
     q_pre, q_grasp, q_lift
-        (A, 6) configurations the arm moves through.
+        (A, D) configurations the arm moves through.
     tray
         (A,) tray release branch.
     skip
@@ -211,11 +216,12 @@ def candidate_actions(
         cols["ph"].append(np.broadcast_to(ph, (m, 3)))
         cols["w"].append(np.full(m, grasp_width(cls_, T_object_tcp, lib.gripper_stroke)))
     cat = {k: np.concatenate(v) if v else np.zeros(0) for k, v in cols.items()}
+    dof = kinematics_of(rob).dof
     return PickActions(
         T_world_arm=cat["T"].reshape(-1, 4, 4).astype(np.float64),
-        q_pre=cat["pre"].reshape(-1, 6).astype(np.float64),
-        q_grasp=cat["grasp"].reshape(-1, 6).astype(np.float64),
-        q_lift=cat["lift"].reshape(-1, 6).astype(np.float64),
+        q_pre=cat["pre"].reshape(-1, dof).astype(np.float64),
+        q_grasp=cat["grasp"].reshape(-1, dof).astype(np.float64),
+        q_lift=cat["lift"].reshape(-1, dof).astype(np.float64),
         tray=cat["tray"].astype(np.int64),
         skip=cat["skip"].astype(np.int64),
         payload_T_flange=cat["pT"].reshape(-1, 4, 4).astype(np.float64),
@@ -271,7 +277,7 @@ class PickChecker:
         timer = GraspTimer.of(robot)
         self.home: FloatArray = timer.home
         self.tray_q: FloatArray = timer.tray_q
-        self.dh: FloatArray = robot.arm.dh.array()
+        self.kin = kinematics_of(robot)
         self.T_flange_tcp: FloatArray = robot.T_flange_tcp
         self.fingers = np.array([n.startswith("finger-") for n in caps.names])
         # Without robot checks, only the objects (and the fixed boxes given) are checked: for
@@ -281,7 +287,7 @@ class PickChecker:
             derived(
                 robot,
                 "self-collision-pairs",
-                lambda: self_collision_pairs(caps, self.dh, self.home),
+                lambda: self_collision_pairs(caps, self.kin.frames(self.home[None])[0]),
             )
             if robot_checks
             else np.zeros((0, 2), dtype=np.int64)
@@ -294,8 +300,13 @@ class PickChecker:
         self.T_arm_basebox: FloatArray = invert(robot.T_base_arm) @ T_base_box
         self.base_half: FloatArray = (hi - lo) / 2
         f = np.ascontiguousarray
-        self.core = _core.CollisionRobot(
-            f(self.dh),
+        kin = self.kin
+        make = (
+            functools.partial(_core.CollisionRobot.from_chain, *kin.arrays)
+            if isinstance(kin, ChainKinematics)
+            else functools.partial(_core.CollisionRobot, f(kin.dh))  # type: ignore[attr-defined]
+        )
+        self.core = make(
             f(caps.packed()),
             f(caps.base_checked & robot_checks),
             f(self.self_pairs),
@@ -375,7 +386,7 @@ class PickChecker:
         T_world_arm
             (A, 4, 4) pose of the arm's DH base frame in the world (base pose @ ``T_base_arm``).
         q_pre, q_grasp, q_lift
-            (A, 6) configurations, the representations the arm moves through.
+            (A, D) configurations, the representations the arm moves through.
         tray
             (A,) tray release branch (index into :attr:`tray_q`).
         objects
@@ -394,16 +405,16 @@ class PickChecker:
             Go on after an exclusion and report every object hit too (counting contacts of
             motions that also hit the table, the base or the arm itself).
         """
-        a = len(np.atleast_1d(skip))
+        a, d = len(np.atleast_1d(skip)), self.kin.dof
         f = np.ascontiguousarray
         w = np.broadcast_to(np.asarray(grasp_width, dtype=np.float64), (a,))
         out = self.core.pick_collisions(
             f(self.home),
             f(T_world_arm, dtype=np.float64).reshape(a, 4, 4),
-            f(q_pre, dtype=np.float64).reshape(a, 6),
-            f(q_grasp, dtype=np.float64).reshape(a, 6),
-            f(q_lift, dtype=np.float64).reshape(a, 6),
-            f(self.tray_q[np.asarray(tray, dtype=np.int64)]).reshape(a, 6),
+            f(q_pre, dtype=np.float64).reshape(a, d),
+            f(q_grasp, dtype=np.float64).reshape(a, d),
+            f(q_lift, dtype=np.float64).reshape(a, d),
+            f(self.tray_q[np.asarray(tray, dtype=np.int64)]).reshape(a, d),
             f(self.closed_capsules(w)),
             f(skip, dtype=np.int64).reshape(a),
             f(payload_T_flange, dtype=np.float64).reshape(a, 4, 4),
@@ -452,13 +463,13 @@ class PickChecker:
     ) -> PickCollisions:
         """Checks S straight joint segments at one arm base pose (the execution side).
 
-        ``segments`` (S, 2, 6) are start and end configurations; ``mode`` (S,) is 0 (gripper
+        ``segments`` (S, 2, D) are start and end configurations; ``mode`` (S,) is 0 (gripper
         open), 1 (closed to ``grasp_width``) or 2 (closed and carrying ``payload``, a
         ``(T_flange_box, half)`` pair). No object is skipped: leave the carried one out of
         ``objects``. A zero-length segment is a static check of one configuration. ``full``:
         an exclusion does not stop a segment's check (as in :meth:`check`).
         """
-        s = np.asarray(segments, dtype=np.float64).reshape(-1, 2, 6)
+        s = np.asarray(segments, dtype=np.float64).reshape(-1, 2, self.kin.dof)
         md = np.asarray(mode, dtype=np.uint8).reshape(-1)
         if payload is None:
             if (md == 2).any():

@@ -13,15 +13,17 @@ from collections.abc import Mapping
 from functools import cache, cached_property
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal, Self
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Self
 
 import numpy as np
 from pydantic import (
     BaseModel,
     ConfigDict,
+    Discriminator,
     Field,
     StrictFloat,
     StrictInt,
+    Tag,
     field_validator,
     model_validator,
 )
@@ -31,6 +33,9 @@ from tableclear._files import parse_yaml, read_yaml, validate_file_data
 from tableclear.errors import UserInputError
 from tableclear.geometry import FloatArray, planar_matrix, pose_matrix
 from tableclear.robot.presets import expand_preset, preset_names, preset_tray_place
+
+if TYPE_CHECKING:
+    from tableclear.robot.urdf import SerialChain
 
 ROBOT_FORMAT = "tableclear-robot/1"
 
@@ -119,6 +124,85 @@ class ArmSpec(_Model):
             if min(getattr(self, name)) <= 0:
                 raise ValueError(f"{name}: every entry must be > 0")
         return self
+
+
+class UrdfArmSpec(_Model):
+    """Any serial arm of 6 or 7 joints from a URDF: the chain ``base_link`` -> ``tip_link``.
+
+    The joint limits and velocity limits come from the URDF (``max_velocity`` may lower
+    them); URDF has no acceleration or jerk limits, so the file gives them. ``mount`` is the
+    pose of ``base_link`` on the mobile base, and the gripper's ``tcp`` is relative to
+    ``tip_link`` (the flange). A relative ``urdf`` path is taken from the robot file's
+    directory (:func:`load_robot` resolves it).
+    """
+
+    model: str = "URDF arm"
+    urdf: str
+    base_link: str
+    tip_link: str
+    home: tuple[StrictFloat, ...]
+    max_velocity: tuple[StrictFloat, ...] | None = None
+    max_acceleration: tuple[StrictFloat, ...]
+    max_jerk: tuple[StrictFloat, ...]
+    mount: PoseSpec = Field(description="T_base_arm: the base_link frame in the mobile base frame.")
+
+    @property
+    def chain(self) -> SerialChain:
+        """The kinematic chain, read from the URDF once per file version."""
+        return _urdf_chain(self.urdf, self.base_link, self.tip_link)
+
+    @model_validator(mode="after")
+    def _lengths(self) -> UrdfArmSpec:
+        chain = self.chain
+        d = chain.dof
+        for name in ("home", "max_velocity", "max_acceleration", "max_jerk"):
+            v = getattr(self, name)
+            if v is not None and len(v) != d:
+                raise ValueError(
+                    f"{name}: the chain {self.base_link} -> {self.tip_link} has {d} joints "
+                    f"({', '.join(chain.joint_names)}), {name} gives {len(v)} values"
+                )
+            if name != "home" and v is not None and min(v) <= 0:
+                raise ValueError(f"{name}: every entry must be > 0")
+        for j, (name, q) in enumerate(zip(chain.joint_names, self.home, strict=True)):
+            if not chain.lower[j] <= q <= chain.upper[j]:
+                raise ValueError(
+                    f"home: joint {j + 1} ({name}) = {q} is outside its URDF limits "
+                    f"[{chain.lower[j]:g}, {chain.upper[j]:g}]"
+                )
+        return self
+
+
+def _urdf_chain(urdf: str, base_link: str, tip_link: str) -> SerialChain:
+    p = Path(urdf)
+    try:
+        st = p.stat()
+        stamp = (st.st_mtime_ns, st.st_size)
+    except OSError:
+        stamp = (0, 0)
+    return _urdf_chain_cached(str(p), base_link, tip_link, stamp)
+
+
+@cache
+def _urdf_chain_cached(
+    urdf: str, base_link: str, tip_link: str, stamp: tuple[int, int]
+) -> SerialChain:
+    from tableclear.robot.urdf import load_urdf_chain
+
+    return load_urdf_chain(urdf, base_link, tip_link)
+
+
+def _arm_kind(v: object) -> str:
+    if isinstance(v, UrdfArmSpec) or (isinstance(v, dict) and "urdf" in v):
+        return "urdf"
+    return "dh"
+
+
+AnyArm = Annotated[
+    Annotated[ArmSpec, Tag("dh")] | Annotated[UrdfArmSpec, Tag("urdf")],
+    Discriminator(_arm_kind),
+]
+"""A robot file's ``arm``: UR-family DH lengths (or a preset), or a URDF chain."""
 
 
 class BaseSpec(_Model):
@@ -227,10 +311,13 @@ class TraySpec(_Model):
 
 
 class CapsuleSpec(_Model):
-    """A capsule: every point within ``radius`` of the segment ``a``-``b`` in DH frame ``frame``."""
+    """A capsule: every point within ``radius`` of the segment ``a``-``b`` in link frame
+    ``frame``: 0 is the arm base, ``i`` the link moved by joint ``i`` (a UR arm's DH frame
+    ``i``, a URDF arm's child link of its ``i``-th movable joint), and the last (6, or 7 for a
+    7-joint arm) the flange (the URDF ``tip_link``)."""
 
     name: str
-    frame: StrictInt = Field(ge=0, le=6, description="DH frame: 0 = arm base, 6 = flange.")
+    frame: StrictInt = Field(ge=0, le=7, description="Link frame: 0 = arm base ... flange.")
     a: Vec3
     b: Vec3
     radius: StrictFloat = Field(gt=0)
@@ -260,11 +347,23 @@ class RobotModel(_Model):
 
     format: Literal["tableclear-robot/1"]
     name: str
-    arm: ArmSpec
+    arm: AnyArm
     base: BaseSpec
     gripper: GripperSpec
     tray: TraySpec
     collision: CollisionSpec | None = None
+
+    @model_validator(mode="after")
+    def _capsule_frames(self) -> RobotModel:
+        dof = 6 if isinstance(self.arm, ArmSpec) else self.arm.chain.dof
+        if self.collision is not None:
+            for c in self.collision.capsules:
+                if c.frame > dof:
+                    raise ValueError(
+                        f"collision: capsule {c.name!r}: frame {c.frame} is past the flange "
+                        f"(frame {dof} of this {dof}-joint arm)"
+                    )
+        return self
 
     @cached_property
     def T_base_arm(self) -> FloatArray:
@@ -278,7 +377,11 @@ class RobotModel(_Model):
 
     @cached_property
     def _fingerprint(self) -> str:
-        return json.dumps(self.model_dump(mode="json"), sort_keys=True)
+        data = self.model_dump(mode="json")
+        if isinstance(self.arm, UrdfArmSpec):
+            # The chain itself, not only the file's name: an edited URDF is another arm.
+            data["arm"]["chain"] = self.arm.chain.digest()
+        return json.dumps(data, sort_keys=True)
 
     def fingerprint(self) -> str:
         """A stable text of the whole model, for cache keys (computed once: the model is
@@ -319,6 +422,8 @@ def load_robot(path: str | Path | None = None) -> RobotModel:
 def _robot_from_data(data: object, source: str) -> RobotModel:
     if isinstance(data, dict) and data.get("format") == ROBOT_FORMAT:
         arm = data.get("arm")
+        if isinstance(arm, dict) and "urdf" in arm:
+            data = {**data, "arm": _resolve_urdf(arm, source)}
         if isinstance(arm, dict) and "preset" in arm:
             try:
                 data = expand_preset(data, _default_data().get("collision"))
@@ -327,6 +432,27 @@ def _robot_from_data(data: object, source: str) -> RobotModel:
                     *(f"{source}: arm.preset: {m}" for m in exc.messages)
                 ) from None
     return validate_file_data(RobotModel, data, ROBOT_FORMAT, source)
+
+
+def _resolve_urdf(arm: dict[str, Any], source: str) -> dict[str, Any]:
+    """The ``arm`` mapping of a URDF arm with its ``urdf`` path made absolute (relative to the
+    robot file) and its chain read, so that a bad URDF is reported with both file names."""
+    urdf, base, tip = arm.get("urdf"), arm.get("base_link"), arm.get("tip_link")
+    if not all(isinstance(v, str) for v in (urdf, base, tip)):
+        missing = [k for k in ("urdf", "base_link", "tip_link") if not isinstance(arm.get(k), str)]
+        raise UserInputError(
+            f"{source}: arm: a URDF arm needs string fields urdf, base_link and tip_link; "
+            f"missing or not a string: {', '.join(missing)}"
+        )
+    assert isinstance(urdf, str) and isinstance(base, str) and isinstance(tip, str)
+    path = Path(urdf).expanduser()
+    if not path.is_absolute():
+        path = Path(source).parent / path
+    try:
+        _urdf_chain(str(path), base, tip)
+    except UserInputError as exc:
+        raise UserInputError(*(f"{source}: arm.urdf: {m}" for m in exc.messages)) from None
+    return {**arm, "urdf": str(path)}
 
 
 def preset_robot(name: str) -> RobotModel:

@@ -15,6 +15,7 @@ file's directory).
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -99,6 +100,43 @@ class SerialChain:
         """Number of movable joints."""
         return len(self.joint_names)
 
+    def digest(self) -> str:
+        """A hash of the chain's geometry and limits (for cache keys)."""
+        h = hashlib.sha256()
+        for a in (self.origins, self.tip, self.axes, self.prismatic, self.lower, self.upper):
+            h.update(np.ascontiguousarray(a).tobytes())
+        h.update(self.velocity.tobytes())
+        h.update("\0".join(self.joint_names).encode())
+        return h.hexdigest()[:16]
+
+    def frames(self, q: FloatArray) -> FloatArray:
+        """Link frames for joints (N, D): (N, D + 1, 4, 4) poses in ``base_link``.
+
+        Frame 0 is ``base_link``, frame ``i`` (1 <= i < D) the child link of the ``i``-th
+        movable joint, and frame D ``tip_link`` (the child of the last joint times ``tip``).
+        """
+        qa = np.asarray(q, dtype=np.float64).reshape(-1, self.dof)
+        n, d = qa.shape
+        out = np.empty((n, d + 1, 4, 4))
+        out[:, 0] = np.eye(4)
+        m = np.broadcast_to(np.eye(4), (n, 4, 4))
+        for i in range(d):
+            j = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+            if self.prismatic[i]:
+                j[:, :3, 3] = qa[:, i, None] * self.axes[i]
+            else:
+                j[:, :3, :3] = _rotations(self.axes[i], qa[:, i])
+            m = m @ self.origins[i] @ j
+            out[:, i + 1] = m
+        out[:, d] = m @ self.tip
+        return out
+
+    def joint_frames_before_tip(self, frames: FloatArray) -> FloatArray:
+        """(N, D, 4, 4): the child frame of every joint (frame D without ``tip``)."""
+        out = frames[:, 1:].copy()
+        out[:, -1] = frames[:, -1] @ np.linalg.inv(self.tip)
+        return out
+
     def fk(self, q: FloatArray) -> FloatArray:
         """Poses of ``tip_link`` in ``base_link``: (N, 4, 4) for (N, D), or (4, 4) for (D,)."""
         qa = np.asarray(q, dtype=np.float64)
@@ -157,6 +195,14 @@ class SerialChain:
             table_size=table_size,
         )
         return NumericIkSolutions(q, count)
+
+
+def _rotations(axis: FloatArray, angle: FloatArray) -> FloatArray:
+    """(N, 3, 3) rotations about a unit ``axis`` by ``angle`` (N,) (Rodrigues)."""
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
+    out: FloatArray = np.eye(3) + s * k + (1.0 - c) * (k @ k)
+    return out
 
 
 def _load_urdf(path: Path) -> Any:

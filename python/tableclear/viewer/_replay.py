@@ -26,7 +26,7 @@ from tableclear.execution import ExecutionParams, ExecutionResult, execute
 from tableclear.execution.records import Sample
 from tableclear.geometry import FloatArray, planar_matrix
 from tableclear.pipeline import ScenePlan
-from tableclear.reachability.collision import dh_frames
+from tableclear.robot.kinematics import kinematics_of
 from tableclear.scene.schema import Scene
 from tableclear.viewer._frames import wxyz_of_xyzw
 from tableclear.viewer._robot import RobotView
@@ -82,12 +82,12 @@ class Replay:
         self.samples: list[Sample] = res.timeline
         self.times = [s.t for s in self.samples]
         rm = robot.robot
-        self.home = np.asarray(rm.arm.home, dtype=np.float64)
+        self.home = np.asarray(kinematics_of(rm).home, dtype=np.float64)
         self.motions = self._arm_motions(sp)
         self.heights = {o.id: float(o.position[2]) for o in truth.objects}
         self.T_base_arm = rm.T_base_arm
         self.T_flange_tcp = rm.T_flange_tcp
-        self.dh = rm.arm.dh.array()
+        self.kin = kinematics_of(rm)
         self.tray_xy = rm.tray.place.matrix[:2, 3]
         hb = rm.collision.base_height if rm.collision is not None else 0.35
         self.tray_z = hb + 0.02
@@ -164,7 +164,7 @@ class Replay:
         with self.server.atomic():
             self.robot.set(q, s.base)
             T_world_base = planar_matrix(*s.base)
-            T_tcp = T_world_base @ self.T_base_arm @ dh_frames(self.dh, q)[0][6] @ self.T_flange_tcp
+            T_tcp = T_world_base @ self.T_base_arm @ self.kin.fk(q) @ self.T_flange_tcp
             gone = [oid for oid in self.heights if oid not in s.on_table and oid != s.carried]
             delivered = gone[: s.delivered]
             on_tray = gone[s.delivered :]

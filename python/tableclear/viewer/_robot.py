@@ -14,8 +14,9 @@ import numpy as np
 import viser
 
 from tableclear.geometry import FloatArray, planar_matrix
-from tableclear.reachability.collision import dh_frames
-from tableclear.robot.model import RobotModel
+from tableclear.robot.kinematics import kinematics_of
+from tableclear.robot.model import RobotModel, UrdfArmSpec
+from tableclear.robot.urdf import SerialChain
 from tableclear.viewer._frames import cylinder, viser_pose
 
 SHOULDER_OFFSET = 0.138
@@ -31,8 +32,11 @@ CAPSULE_ORANGE = (255, 140, 0)
 def arm_parts(
     robot: RobotModel,
 ) -> list[tuple[int, FloatArray, FloatArray, float, tuple[int, int, int]]]:
-    """The arm's visual cylinders: (DH frame, end a, end b, radius, colour), from the DH
-    lengths (d1, a2, a3, d4, d5, d6) and the two tube offsets."""
+    """The arm's visual cylinders: (link frame, end a, end b, radius, colour). A UR arm's
+    follow its DH lengths (d1, a2, a3, d4, d5, d6) and the two tube offsets; a URDF arm's
+    join each link frame's origin to the next joint's (:func:`chain_parts`)."""
+    if isinstance(robot.arm, UrdfArmSpec):
+        return chain_parts(robot.arm.chain)
     dh = robot.arm.dh
     so, eo = SHOULDER_OFFSET, ELBOW_OFFSET
     v = np.array
@@ -49,6 +53,21 @@ def arm_parts(
     ]
 
 
+def chain_parts(
+    chain: SerialChain,
+) -> list[tuple[int, FloatArray, FloatArray, float, tuple[int, int, int]]]:
+    """A URDF chain's visual cylinders: in link frame ``i`` from its origin to the next
+    joint's (``origins[i]``'s offset, fixed in that frame), and the flange stub."""
+    z: FloatArray = np.zeros(3)
+    out: list[tuple[int, FloatArray, FloatArray, float, tuple[int, int, int]]] = [
+        (i, z, chain.origins[i, :3, 3].copy(), 0.05, LINK_GREY if i % 2 else JOINT_BLUE)
+        for i in range(chain.dof)
+    ]
+    back: FloatArray = np.asarray(np.linalg.inv(chain.tip)[:3, 3], dtype=np.float64)
+    out.append((chain.dof, back, z, 0.04, (60, 60, 60)))
+    return out
+
+
 class RobotView:
     """The robot's nodes, and :meth:`set` to move them.
 
@@ -62,7 +81,7 @@ class RobotView:
 
     def __init__(self, scene_api: viser.SceneApi, robot: RobotModel) -> None:
         self.robot = robot
-        self._dh = robot.arm.dh.array()
+        self._kin = kinematics_of(robot)
         s = scene_api
         self.root = s.add_frame("/robot", show_axes=False)
         L, W = robot.base.length, robot.base.width
@@ -105,7 +124,7 @@ class RobotView:
                             visible=False,
                         )
                     )
-        self.set(robot.arm.home, (0.0, 0.0, 0.0))
+        self.set(self._kin.home, (0.0, 0.0, 0.0))
 
     def _gripper(self, s: viser.SceneApi) -> None:
         tcp = self.robot.T_flange_tcp
@@ -127,7 +146,7 @@ class RobotView:
         """Put the base at (x, y, yaw) in the world and the arm at joints ``q`` (rad)."""
         wxyz, pos = viser_pose(planar_matrix(*base))
         self.root.wxyz, self.root.position = wxyz, pos
-        frames = dh_frames(self._dh, np.asarray(q, dtype=np.float64).reshape(1, 6))[0]
+        frames = self._kin.frames(np.asarray(q, dtype=np.float64).reshape(1, self._kin.dof))[0]
         for handle, T in zip(self.links, frames, strict=True):
             handle.wxyz, handle.position = viser_pose(T)
 

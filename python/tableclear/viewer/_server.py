@@ -15,6 +15,7 @@ import viser
 from tableclear.errors import UserInputError
 from tableclear.pipeline import ScenePlan, plan_scene
 from tableclear.planning.solve import DEFAULT_METHOD, METHODS
+from tableclear.robot.kinematics import kinematics_of
 from tableclear.robot.model import RobotModel, default_robot
 from tableclear.scene import check_scene
 from tableclear.scene.schema import Scene
@@ -129,7 +130,7 @@ class Viewer:
         self.robot = RobotView(s, self.robot_model)
         self.nodes["/robot"] = self.robot.root
         start = tuple(float(v) for v in t.scene.robot.start)
-        self.robot.set(self.robot_model.arm.home, (start[0], start[1], start[2]))
+        self.robot.set(kinematics_of(self.robot_model).home, (start[0], start[1], start[2]))
         self._look_at_scene()
         gui = self.server.gui
         gui.add_markdown(f"**tableclear** · {t.title}")

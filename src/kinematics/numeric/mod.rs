@@ -48,6 +48,7 @@ use rayon::prelude::*;
 use super::{affine_from_4x4, mul, Affine};
 
 mod frames;
+mod near;
 mod seeds;
 mod solve;
 #[cfg(test)]
