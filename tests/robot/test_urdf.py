@@ -9,7 +9,7 @@ import pytest
 
 from tableclear import UserInputError
 from tableclear.robot import ArmKinematics, default_robot
-from tableclear.robot.urdf import SerialChain, load_urdf_arm, load_urdf_chain
+from tableclear.robot.urdf import SerialChain, load_urdf_chain
 
 # URDF files are read with the optional extra (pip install 'tableclear[urdf]'; CI has it).
 pytest.importorskip("yourdfpy")
@@ -89,22 +89,6 @@ def test_single_and_batch_fk_agree() -> None:
     np.testing.assert_array_equal(c.fk(q)[2], c.fk(q[2]))
     with pytest.raises(UserInputError, match="finite"):
         c.fk(np.full(7, np.nan))
-
-
-def test_load_urdf_arm_resolves_relative_paths(tmp_path: Path) -> None:
-    robot_file = DATA / "robot.yaml"  # need not exist: only its directory is used
-    c = load_urdf_arm(
-        {"urdf": "panda.urdf", "base_link": "panda_link0", "tip_link": "panda_link8"}, robot_file
-    )
-    assert c.dof == 7 and c.source == str(PANDA)
-    with pytest.raises(UserInputError, match=r"robot.yaml: arm: .*tip_link"):
-        load_urdf_arm({"urdf": "panda.urdf", "base_link": "panda_link0"}, robot_file)
-    with pytest.raises(UserInputError, match=r"unknown fields.*dh"):
-        load_urdf_arm(
-            {"urdf": "panda.urdf", "base_link": "a", "tip_link": "b", "dh": 1}, robot_file
-        )
-    with pytest.raises(UserInputError, match="no such URDF file"):
-        load_urdf_arm({"urdf": "nope.urdf", "base_link": "a", "tip_link": "b"}, tmp_path / "r.yaml")
 
 
 # ---------------------------------------------------------------------------------------

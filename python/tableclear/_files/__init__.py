@@ -56,9 +56,16 @@ MAX_STREAM_LINE_MB = 16.0
 """Cap on one line of a JSON Lines detection stream, MB (``TABLECLEAR_MAX_FILE_MB`` too)."""
 
 
+UNION_TAG = "~"
+"""A tagged union's tag that starts with this is left out of a field's path in messages
+(``arm.~urdf.home`` reads ``arm.home``): the tag says which schema applied, not a field."""
+
+
 def _field_path(loc: tuple[int | str, ...]) -> str:
     out = ""
     for part in loc:
+        if isinstance(part, str) and part.startswith(UNION_TAG):
+            continue
         if isinstance(part, int):
             out += f"[{part}]"
         else:

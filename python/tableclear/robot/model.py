@@ -194,12 +194,13 @@ def _urdf_chain_cached(
 
 def _arm_kind(v: object) -> str:
     if isinstance(v, UrdfArmSpec) or (isinstance(v, dict) and "urdf" in v):
-        return "urdf"
-    return "dh"
+        return "~urdf"
+    return "~dh"
 
 
+# Tags start with _files.UNION_TAG: messages name "arm.home", not "arm.~urdf.home".
 AnyArm = Annotated[
-    Annotated[ArmSpec, Tag("dh")] | Annotated[UrdfArmSpec, Tag("urdf")],
+    Annotated[ArmSpec, Tag("~dh")] | Annotated[UrdfArmSpec, Tag("~urdf")],
     Discriminator(_arm_kind),
 ]
 """A robot file's ``arm``: UR-family DH lengths (or a preset), or a URDF chain."""

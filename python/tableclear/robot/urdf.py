@@ -8,9 +8,10 @@ its type and its limits, then the fixed transform to the tip. FK and IK run in t
 (``_core.chain_fk``, ``_core.numeric_ik``; see ``src/kinematics/numeric/`` and
 ``docs/kinematics.md``).
 
-A robot file may name such an arm as ``arm: {urdf: path, base_link: ..., tip_link: ...}``;
-:func:`load_urdf_arm` reads that mapping (a relative ``urdf`` path is taken from the robot
-file's directory).
+A robot file names such an arm as ``arm: {urdf: path, base_link: ..., tip_link: ...}`` with
+its mount, home and acceleration and jerk limits (:class:`~tableclear.robot.model.UrdfArmSpec`;
+a relative ``urdf`` path is taken from the robot file's directory), and
+:class:`~tableclear.robot.kinematics.ChainKinematics` plans with it.
 """
 
 from __future__ import annotations
@@ -344,29 +345,3 @@ def load_urdf_chain(path: str | Path, base_link: str, tip_link: str) -> SerialCh
         upper=np.asarray(upper, dtype=np.float64),
         velocity=np.asarray(velocity, dtype=np.float64),
     )
-
-
-def load_urdf_arm(spec: Mapping[str, Any], source: str | Path) -> SerialChain:
-    """The arm of a robot file's ``arm: {urdf: path, base_link: ..., tip_link: ...}``.
-
-    Parameters
-    ----------
-    spec
-        The ``arm`` mapping; ``urdf`` relative to the robot file's directory.
-    source
-        The robot file (for the relative path and the error messages).
-    """
-    src = Path(source)
-    missing = [k for k in ("urdf", "base_link", "tip_link") if not isinstance(spec.get(k), str)]
-    if missing:
-        raise UserInputError(
-            f"{src}: arm: a URDF arm needs string fields urdf, base_link and tip_link; "
-            f"missing or not a string: {', '.join(missing)}"
-        )
-    unknown = sorted(set(spec) - {"urdf", "base_link", "tip_link"})
-    if unknown:
-        raise UserInputError(f"{src}: arm: unknown fields for a URDF arm: {', '.join(unknown)}")
-    urdf = Path(spec["urdf"]).expanduser()
-    if not urdf.is_absolute():
-        urdf = src.parent / urdf
-    return load_urdf_chain(urdf, spec["base_link"], spec["tip_link"])
