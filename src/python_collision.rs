@@ -7,8 +7,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::collision::{
-    check_picks, check_segments, Body, Leg, LegMode, Obstacle, Payload, PickInput, Robot, Scene,
-    Shape, Verdict, MAX_CAPSULES,
+    check_picks, check_segments, joints, ArmModel, Body, Joints, Leg, LegMode, Obstacle, Payload,
+    PickInput, Robot, Scene, Shape, Verdict, MAX_CAPSULES,
 };
 use crate::kinematics::Affine;
 use crate::python::dh_from;
@@ -57,7 +57,7 @@ fn rigids(t: ArrayView3<'_, f64>, n: usize, name: &str) -> PyResult<Vec<Affine>>
     t.outer_iter().map(|m| rigid(m, name)).collect()
 }
 
-fn rows6(q: ArrayView2<'_, f64>, n: usize, name: &str) -> PyResult<Vec<[f64; 6]>> {
+fn rows6(q: ArrayView2<'_, f64>, n: usize, name: &str) -> PyResult<Vec<Joints>> {
     if q.shape() != [n, 6] {
         return err(format!(
             "{name} has shape {:?}, expected ({n}, 6)",
@@ -66,7 +66,7 @@ fn rows6(q: ArrayView2<'_, f64>, n: usize, name: &str) -> PyResult<Vec<[f64; 6]>
     }
     finite(q.iter().copied(), name)?;
     Ok(q.outer_iter()
-        .map(|r| std::array::from_fn(|i| r[i]))
+        .map(|r| joints(&std::array::from_fn::<f64, 6, _>(|i| r[i])))
         .collect())
 }
 
@@ -259,7 +259,7 @@ impl CollisionRobot {
         }
         Ok(CollisionRobot {
             robot: Robot {
-                dh: p,
+                arm: ArmModel::Ur(p),
                 open,
                 self_pairs: pairs,
                 t_arm_basebox: rigid(T_arm_basebox.as_array(), "T_arm_basebox")?,
@@ -318,7 +318,7 @@ impl CollisionRobot {
             return err("home must hold 6 joint angles");
         }
         finite(h.iter().copied(), "home")?;
-        let home: [f64; 6] = std::array::from_fn(|i| h[i]);
+        let home = joints(h);
         let sk = skip.as_slice()?;
         let na = sk.len();
         let tw = rigids(T_world_arm.as_array(), na, "T_world_arm")?;
@@ -458,8 +458,8 @@ impl CollisionRobot {
                 }
             };
             legs.push(Leg {
-                qa: std::array::from_fn(|i| sg[[s, 0, i]]),
-                qb: std::array::from_fn(|i| sg[[s, 1, i]]),
+                qa: joints(&std::array::from_fn::<f64, 6, _>(|i| sg[[s, 0, i]])),
+                qb: joints(&std::array::from_fn::<f64, 6, _>(|i| sg[[s, 1, i]])),
                 mode,
             });
         }

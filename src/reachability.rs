@@ -1,6 +1,7 @@
 //! Capsule-versus-box collision checks of UR arm configurations, for the reachability filter.
 //!
-//! Each capsule is a segment in one DH frame (0 = arm base .. 6 = flange) plus a radius. A
+//! Each capsule is a segment in one DH frame (0 = arm base .. 6 = flange; for a URDF chain,
+//! one of its link frames 0 ..= D, see [`crate::collision::arm`]) plus a radius. A
 //! capsule hits an axis-aligned box when its segment meets the box grown by the radius on
 //! every side (exact on faces, conservative at edges and corners). Pure Rust; the Python
 //! side (`reachability/collision.py`) holds the same test in numpy for reference.
@@ -103,12 +104,39 @@ pub fn rows_clear(
     table: &Aabb,
     base: &Aabb,
 ) -> Vec<bool> {
+    rows_clear_by(
+        |q| dh_frames(q, p),
+        samples,
+        t_table_arm,
+        t_base_arm,
+        caps,
+        table,
+        base,
+    )
+}
+
+/// [`rows_clear`] for any arm: `frames` poses the link frames a capsule's `frame` indexes
+/// (DH frames for the UR arm, the chain link frames of [`crate::collision::arm`]).
+pub fn rows_clear_by<Q, F>(
+    frames: impl Fn(&Q) -> F + Sync,
+    samples: &[Vec<Q>],
+    t_table_arm: &[Affine],
+    t_base_arm: &Affine,
+    caps: &[Capsule],
+    table: &Aabb,
+    base: &Aabb,
+) -> Vec<bool>
+where
+    Q: Sync,
+    F: AsRef<[Affine]>,
+{
     samples
         .par_iter()
         .zip(t_table_arm.par_iter())
         .map(|(row, tt)| {
             row.iter().all(|q| {
-                let f = dh_frames(q, p);
+                let f = frames(q);
+                let f = f.as_ref();
                 caps.iter().all(|c| {
                     let pa = apply(&f[c.frame], &c.a);
                     let pb = apply(&f[c.frame], &c.b);

@@ -1,19 +1,19 @@
 //! The motion check (bisection with a displacement bound, see the module comment of
 //! [`crate::collision`]) and its batch drivers over picks and over free segments.
 
-use rayon::prelude::*;
-
+use super::arm::{ArmModel, Joints, MAX_JOINTS};
 use super::shapes::{
     apply, box_box, capsule_box, capsule_capsule, capsule_cylinder, dot, invert, sub,
 };
 use super::shapes::{Shape, Vec3};
-use crate::kinematics::{mul, Affine, UrDh};
-use crate::reachability::dh_frames;
+use crate::kinematics::{mul, Affine};
 
 mod bound;
+mod drive;
 mod model;
 
-use bound::{norm3, rho};
+use bound::{arm_rho, norm3};
+pub use drive::*;
 pub use model::*;
 
 /// An obstacle placed in the arm base frame.
@@ -63,8 +63,8 @@ pub struct Scratch {
 
 #[derive(Clone, Copy)]
 struct Node {
-    qa: [f64; 6],
-    qb: [f64; 6],
+    qa: Joints,
+    qb: Joints,
     ga: u32,
     gb: u32,
     start: u32,
@@ -72,8 +72,9 @@ struct Node {
 }
 
 /// One action's (or one segment batch's) view of the world in the arm base frame.
-struct Ctx<'a> {
-    dh: UrDh,
+pub(super) struct Ctx<'a> {
+    arm: &'a ArmModel,
+    dof: usize,
     fixed: Vec<Placed>,
     base: Placed,
     objects: Vec<Placed>,
@@ -87,18 +88,18 @@ struct Ctx<'a> {
 }
 
 impl<'a> Ctx<'a> {
-    fn new(
+    pub(super) fn new(
         robot: &'a Robot,
         scene: &Scene<'_>,
         t_world_arm: &Affine,
         skip: Option<usize>,
         resolution: f64,
     ) -> Ctx<'a> {
-        let p = robot.dh;
         let t_arm_world = invert(t_world_arm);
         let place = |o: &Obstacle| Placed::new(mul(&t_arm_world, &o.t_world), o.shape, o.margin);
         Ctx {
-            dh: p,
+            arm: &robot.arm,
+            dof: robot.arm.dof(),
             fixed: scene.fixed.iter().map(place).collect(),
             base: Placed::new(
                 robot.t_arm_basebox,
@@ -116,8 +117,8 @@ impl<'a> Ctx<'a> {
         }
     }
 
-    fn geo(&self, q: &[f64; 6], bodies: &[Body], payload: Option<&Payload>) -> Geo {
-        let f = dh_frames(q, &self.dh);
+    fn geo(&self, q: &Joints, bodies: &[Body], payload: Option<&Payload>) -> Geo {
+        let f = self.arm.frames(q);
         let mut g = Geo {
             seg: [[[0.0; 3]; 2]; MAX_CAPSULES],
             payload: [[0.0; 4]; 3],
@@ -126,7 +127,7 @@ impl<'a> Ctx<'a> {
             *s = [apply(&f[b.frame], b.a), apply(&f[b.frame], b.b)];
         }
         if let Some(p) = payload {
-            g.payload = mul(&f[6], &p.t_flange_box);
+            g.payload = mul(&f[self.dof], &p.t_flange_box);
         }
         g
     }
@@ -219,7 +220,7 @@ impl<'a> Ctx<'a> {
     }
 
     /// Checks one leg; object hits go to `hits`, an exclusion is returned as `Err`.
-    fn leg(
+    pub(super) fn leg(
         &self,
         leg: &Leg,
         bodies: &[Body],
@@ -235,9 +236,10 @@ impl<'a> Ctx<'a> {
         };
         let nc = bodies.len();
         // rho per body: capsules, then the payload.
-        let mut rhos = [[0.0f64; 6]; MAX_CAPSULES + 1];
+        let (arm, dof) = (self.arm, self.dof);
+        let mut rhos = [[0.0f64; MAX_JOINTS]; MAX_CAPSULES + 1];
         for (r, b) in rhos.iter_mut().zip(bodies) {
-            *r = rho(&self.dh, b.frame, &[b.a, b.b]);
+            *r = arm_rho(arm, b.frame, &[b.a, b.b], &leg.qa, &leg.qb);
         }
         if let Some(p) = payload {
             let corners: [Vec3; 8] = std::array::from_fn(|k| {
@@ -250,7 +252,7 @@ impl<'a> Ctx<'a> {
                 });
                 apply(&p.t_flange_box, c)
             });
-            rhos[nc] = rho(&self.dh, 6, &corners);
+            rhos[nc] = arm_rho(arm, dof, &corners, &leg.qa, &leg.qb);
         }
         let nb = nc + usize::from(payload.is_some());
 
@@ -309,10 +311,10 @@ impl<'a> Ctx<'a> {
             len: s.pairs.len() as u32,
         });
         while let Some(n) = s.stack.pop() {
-            let dq: [f64; 6] = std::array::from_fn(|i| (n.qb[i] - n.qa[i]).abs());
+            let dq: Joints = std::array::from_fn(|i| (n.qb[i] - n.qa[i]).abs());
             let mut disp = [0.0f64; MAX_CAPSULES + 1];
             for k in 0..nb {
-                disp[k] = (0..6).map(|i| dq[i] * rhos[k][i]).sum();
+                disp[k] = (0..dof).map(|i| dq[i] * rhos[k][i]).sum();
             }
             // Self pairs: only the joints between the two capsules' frames move one relative
             // to the other, so the pair's bound is the distal capsule's sum over those joints.
@@ -323,9 +325,11 @@ impl<'a> Ctx<'a> {
                 } else {
                     (j, i)
                 };
-                (bodies[near].frame..6).map(|k| dq[k] * rhos[far][k]).sum()
+                (bodies[near].frame..dof)
+                    .map(|k| dq[k] * rhos[far][k])
+                    .sum()
             };
-            let qm: [f64; 6] = std::array::from_fn(|i| 0.5 * (n.qa[i] + n.qb[i]));
+            let qm: Joints = std::array::from_fn(|i| 0.5 * (n.qa[i] + n.qb[i]));
             let gm = self.geo(&qm, bodies, payload);
             *configs += 1;
             let kept_start = s.pairs.len();
@@ -390,152 +394,7 @@ impl<'a> Ctx<'a> {
     }
 }
 
-/// Checks one pick: home -> pre -> grasp (open), grasp -> lift (closed), lift -> tray
-/// (closed, carrying), tray -> home (open). With `full`, an exclusion does not stop the
-/// check: it is reported with every object hit along the whole pick.
-pub fn check_pick(
-    robot: &Robot,
-    scene: &Scene<'_>,
-    pick: &PickInput,
-    resolution: f64,
-    full: bool,
-    s: &mut Scratch,
-) -> Verdict {
-    let mut ctx = Ctx::new(robot, scene, &pick.t_world_arm, pick.skip, resolution);
-    ctx.full = full;
-    let mut hits = vec![false; scene.objects.len()];
-    let mut configs = 0u64;
-    let w = [
-        pick.home,
-        pick.q_pre,
-        pick.q_grasp,
-        pick.q_lift,
-        pick.q_tray,
-        pick.home,
-    ];
-    let modes = [
-        LegMode::Open,
-        LegMode::Open,
-        LegMode::Closed,
-        LegMode::Carrying,
-        LegMode::Open,
-    ];
-    for (k, &mode) in modes.iter().enumerate() {
-        let leg = Leg {
-            qa: w[k],
-            qb: w[k + 1],
-            mode,
-        };
-        let bodies = if mode == LegMode::Open {
-            &robot.open[..]
-        } else {
-            &pick.closed[..]
-        };
-        let r = ctx.leg(
-            &leg,
-            bodies,
-            pick.payload.as_ref(),
-            &mut hits,
-            &mut configs,
-            s,
-        );
-        if let Err(code) = r {
-            hits.iter_mut().for_each(|h| *h = false);
-            return Verdict {
-                excluded: code,
-                hits,
-                configs,
-            };
-        }
-    }
-    Verdict {
-        excluded: ctx.excluded.get().unwrap_or(Excluded::Free),
-        hits,
-        configs,
-    }
-}
-
-/// Checks every pick in parallel (rayon); results in input order.
-pub fn check_picks(
-    robot: &Robot,
-    scene: &Scene<'_>,
-    picks: &[PickInput],
-    resolution: f64,
-    full: bool,
-) -> Vec<Verdict> {
-    picks
-        .par_iter()
-        .map_init(Scratch::default, |s, p| {
-            check_pick(robot, scene, p, resolution, full, s)
-        })
-        .collect()
-}
-
-/// Checks one free segment at arm base pose `t_world_arm` (no object skipped); `full` as in
-/// [`check_pick`].
-#[allow(clippy::too_many_arguments)]
-pub fn check_segment(
-    robot: &Robot,
-    scene: &Scene<'_>,
-    t_world_arm: &Affine,
-    leg: &Leg,
-    closed: &[Body],
-    payload: Option<&Payload>,
-    resolution: f64,
-    full: bool,
-    s: &mut Scratch,
-) -> Verdict {
-    let mut ctx = Ctx::new(robot, scene, t_world_arm, None, resolution);
-    ctx.full = full;
-    let mut hits = vec![false; scene.objects.len()];
-    let mut configs = 0u64;
-    let bodies = if leg.mode == LegMode::Open {
-        &robot.open[..]
-    } else {
-        closed
-    };
-    match ctx.leg(leg, bodies, payload, &mut hits, &mut configs, s) {
-        Ok(()) => Verdict {
-            excluded: ctx.excluded.get().unwrap_or(Excluded::Free),
-            hits,
-            configs,
-        },
-        Err(code) => Verdict {
-            excluded: code,
-            hits: vec![false; scene.objects.len()],
-            configs,
-        },
-    }
-}
-
-/// Checks free segments in parallel (rayon); results in input order.
-#[allow(clippy::too_many_arguments)]
-pub fn check_segments(
-    robot: &Robot,
-    scene: &Scene<'_>,
-    t_world_arm: &Affine,
-    legs: &[Leg],
-    closed: &[Body],
-    payload: Option<&Payload>,
-    resolution: f64,
-    full: bool,
-) -> Vec<Verdict> {
-    legs.par_iter()
-        .map_init(Scratch::default, |s, leg| {
-            check_segment(
-                robot,
-                scene,
-                t_world_arm,
-                leg,
-                closed,
-                payload,
-                resolution,
-                full,
-                s,
-            )
-        })
-        .collect()
-}
-
+#[cfg(test)]
+mod chain_tests;
 #[cfg(test)]
 mod tests;

@@ -1,14 +1,15 @@
 //! What the motion check takes and returns: the robot's bodies, the obstacles, the legs of a
 //! pick and the verdict.
 
+use super::super::arm::{ArmModel, Joints};
 use super::super::shapes::{Shape, Vec3};
-use crate::kinematics::{Affine, UrDh};
+use crate::kinematics::Affine;
 
 /// Most capsules a robot may have (the fixed-size per-configuration buffers).
 pub const MAX_CAPSULES: usize = 16;
 
-/// One capsule: a segment `a`-`b` in DH frame `frame` (0 = arm base .. 6 = flange) and a
-/// radius; `vs_base` says whether it is checked against the mobile base's box.
+/// One capsule: a segment `a`-`b` in link frame `frame` (0 = arm base .. dof = flange) and
+/// a radius; `vs_base` says whether it is checked against the mobile base's box.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Body {
     pub frame: usize,
@@ -18,7 +19,7 @@ pub struct Body {
     pub vs_base: bool,
 }
 
-/// A carried object: a box with centre pose `t_flange_box` in the flange frame (frame 6).
+/// A carried object: a box with centre pose `t_flange_box` in the flange frame (frame dof).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Payload {
     pub t_flange_box: Affine,
@@ -36,7 +37,8 @@ pub struct Obstacle {
 /// The robot part, fixed for a batch.
 #[derive(Clone, Debug)]
 pub struct Robot {
-    pub dh: UrDh,
+    /// The arm: UR DH or a URDF chain; joint vectors hold its `dof` values first.
+    pub arm: ArmModel,
     /// Capsules with the gripper open.
     pub open: Vec<Body>,
     /// Capsule index pairs checked for self-collision.
@@ -78,8 +80,8 @@ pub enum Excluded {
 /// One straight joint segment with its mode.
 #[derive(Clone, Copy, Debug)]
 pub struct Leg {
-    pub qa: [f64; 6],
-    pub qb: [f64; 6],
+    pub qa: Joints,
+    pub qb: Joints,
     pub mode: LegMode,
 }
 
@@ -87,11 +89,11 @@ pub struct Leg {
 #[derive(Clone, Debug)]
 pub struct PickInput {
     pub t_world_arm: Affine,
-    pub home: [f64; 6],
-    pub q_pre: [f64; 6],
-    pub q_grasp: [f64; 6],
-    pub q_lift: [f64; 6],
-    pub q_tray: [f64; 6],
+    pub home: Joints,
+    pub q_pre: Joints,
+    pub q_grasp: Joints,
+    pub q_lift: Joints,
+    pub q_tray: Joints,
     pub closed: Vec<Body>,
     /// Index of the grasped object (skipped), if any.
     pub skip: Option<usize>,

@@ -1,8 +1,11 @@
 //! Tests of the motion check: the displacement bound, the bisection, exclusions and the full
 //! mode.
 
+use super::bound::rho;
 use super::*;
-use crate::kinematics::lcg;
+use crate::collision::arm::joints;
+use crate::kinematics::{lcg, UrDh};
+use crate::reachability::dh_frames;
 
 const ID: Affine = [
     [1.0, 0.0, 0.0, 0.0],
@@ -21,7 +24,7 @@ fn translate(p: Vec3) -> Affine {
 /// A two-capsule robot: a forearm-like link in frame 3 and a tool in frame 6.
 fn robot() -> Robot {
     Robot {
-        dh: UrDh::UR5E,
+        arm: ArmModel::Ur(UrDh::UR5E),
         open: vec![
             Body {
                 frame: 3,
@@ -47,7 +50,7 @@ fn robot() -> Robot {
 use crate::collision::shapes::sub;
 
 fn points(q: &[f64; 6], r: &Robot) -> Vec<Vec3> {
-    let f = dh_frames(q, &r.dh);
+    let f = r.arm.frames(&joints(q));
     r.open
         .iter()
         .flat_map(|b| [apply(&f[b.frame], b.a), apply(&f[b.frame], b.b)])
@@ -135,8 +138,8 @@ fn far_obstacle_is_cleared_at_the_root_and_near_one_is_hit() {
         objects: &objects,
     };
     let leg = Leg {
-        qa: q0,
-        qb: q1,
+        qa: joints(&q0),
+        qb: joints(&q1),
         mode: LegMode::Open,
     };
     let mut s = Scratch::default();
