@@ -173,6 +173,33 @@ def capsules_clear(
 ) -> npt.NDArray[np.bool_]:
     """Whether each row of arm configurations (M, S, 6) clears the table and base boxes."""
 
+def capsules_clear_chain(
+    origins: npt.NDArray[np.float64],
+    axes: npt.NDArray[np.float64],
+    prismatic: npt.NDArray[np.bool_],
+    tip: npt.NDArray[np.float64],
+    samples: npt.NDArray[np.float64],
+    t_table_arm: npt.NDArray[np.float64],
+    t_base_arm: npt.NDArray[np.float64],
+    caps: npt.NDArray[np.float64],
+    vs_base: npt.NDArray[np.bool_],
+    table_lo: npt.NDArray[np.float64],
+    table_hi: npt.NDArray[np.float64],
+    base_lo: npt.NDArray[np.float64],
+    base_hi: npt.NDArray[np.float64],
+) -> npt.NDArray[np.bool_]:
+    """:func:`capsules_clear` for a serial chain of D = 6 or 7 joints (the arrays of
+    :func:`chain_fk`: ``origins`` (D, 4, 4), ``axes`` (D, 3), ``prismatic`` (D,), ``tip``
+    (4, 4), rigid transforms): ``samples`` (M, S, D), capsule frames in 0..=D.
+
+    Link frames: frame 0 is the chain's base link (the arm base frame); frame i (1 <= i < D)
+    is ``origins[0] J_0(q_0) ... origins[i-1] J_{i-1}(q_{i-1})`` (the child link of joint
+    i - 1; J_k turns about ``axes[k]`` by q_k, or moves along it when prismatic); frame D is
+    that product through joint D - 1 times ``tip`` (the flange; :func:`chain_fk`'s pose).
+    ValueError naming the argument on bad shapes, D outside 6..=7, a capsule frame > D or
+    non-finite samples.
+    """
+
 class CollisionRobot:
     """The robot part of the whole-motion collision checker (``src/collision/``).
 
@@ -182,6 +209,10 @@ class CollisionRobot:
     box; ``self_pairs`` (P, 2) capsule index pairs checked for self-collision;
     ``T_arm_basebox`` (4, 4) pose of the base box's centre in the arm's DH base frame;
     ``base_half`` (3,) its half extents. C <= 16.
+
+    :meth:`from_chain` builds the checker of a URDF serial chain of D = 6 or 7 joints
+    instead: capsule frames 0..=D are its link frames (see :func:`capsules_clear_chain`),
+    the payload rides on frame D, and joint arrays have D columns where the DH robot's have 6.
 
     Every leg is a straight joint segment checked as a whole motion by bisection with a
     displacement bound; a (body, obstacle) pair is decided by the exact test at the segment
@@ -199,8 +230,31 @@ class CollisionRobot:
         T_arm_basebox: npt.NDArray[np.float64],
         base_half: npt.NDArray[np.float64],
     ) -> None: ...
+    @staticmethod
+    def from_chain(
+        origins: npt.NDArray[np.float64],
+        axes: npt.NDArray[np.float64],
+        prismatic: npt.NDArray[np.bool_],
+        tip: npt.NDArray[np.float64],
+        caps_open: npt.NDArray[np.float64],
+        caps_vs_base: npt.NDArray[np.bool_],
+        self_pairs: npt.NDArray[np.int64],
+        T_arm_basebox: npt.NDArray[np.float64],
+        base_half: npt.NDArray[np.float64],
+    ) -> CollisionRobot:
+        """The checker of a serial chain: ``origins`` (D, 4, 4), ``axes`` (D, 3),
+        ``prismatic`` (D,), ``tip`` (4, 4) as :func:`chain_fk` takes them (rigid transforms,
+        D = 6 or 7); ``caps_open`` (C, 8) rows with frames in 0..=D (the link frames of
+        :func:`capsules_clear_chain`); the other arguments as the constructor's, in the
+        chain's base link frame. ``pick_collisions`` then takes ``home`` (D,) and (A, D)
+        joint arrays, ``segments_collisions`` (S, 2, D). ValueError naming the argument on
+        bad shapes, D outside 6..=7, a capsule frame > D or non-finite values.
+        """
     @property
     def num_capsules(self) -> int: ...
+    @property
+    def num_joints(self) -> int:
+        """Joints of the arm: 6 for the DH constructor, D for :meth:`from_chain`."""
     def pick_collisions(
         self,
         home: npt.NDArray[np.float64],
@@ -228,8 +282,9 @@ class CollisionRobot:
         does not stop an action's check: its code is reported together with every object hit
         along the whole pick (for counting contacts).
 
-        ``home`` (6,); ``T_world_arm`` (A, 4, 4) arm base poses; ``q_pre``, ``q_grasp``,
-        ``q_lift``, ``q_tray`` (A, 6); ``caps_closed`` (A, C, 8) closed-gripper capsules (same
+        ``home`` (D,); ``T_world_arm`` (A, 4, 4) arm base poses; ``q_pre``, ``q_grasp``,
+        ``q_lift``, ``q_tray`` (A, D) (D = :attr:`num_joints`: 6 for the DH robot);
+        ``caps_closed`` (A, C, 8) closed-gripper capsules (same
         frames as open); ``skip`` (A,) grasped object index or -1; ``payload_T_flange``
         (A, 4, 4) and ``payload_half`` (A, 3) the carried box in the flange frame (all-zero
         half extents: nothing carried); ``fixed_T`` (F, 4, 4), ``fixed_half`` (F, 3),
@@ -259,7 +314,7 @@ class CollisionRobot:
         resolution: float = 0.01,
         full: bool = False,
     ) -> dict[str, Any]:
-        """Checks S straight segments ``segments`` (S, 2, 6) at one arm base pose
+        """Checks S straight segments ``segments`` (S, 2, D) at one arm base pose
         ``T_world_arm`` (4, 4), each with ``mode`` (S,) 0 open, 1 closed (``caps_closed``
         (C, 8)), 2 closed and carrying the box ``payload_T_flange`` (4, 4), ``payload_half``
         (3,). No object is skipped. Same obstacles, ``full`` and result keys as

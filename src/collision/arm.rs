@@ -144,8 +144,10 @@ pub(crate) fn joint(u: Vec3, prismatic: bool, q: f64) -> Affine {
     ]
 }
 
-/// The arm of a collision model.
+/// The arm of a collision model (one per robot, borrowed by the checks: the size of the
+/// chain variant costs nothing, and keeping it inline spares an indirection per frame).
 #[derive(Clone, Debug, PartialEq)]
+#[allow(clippy::large_enum_variant)]
 pub enum ArmModel {
     /// The UR DH arm: 6 joints, DH frames 0..6.
     Ur(UrDh),
