@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use crate::collision::{Joints, MAX_JOINTS};
 use crate::kinematics::Affine;
 use crate::python::dh_from;
-use crate::python_collision::args::link_chain_from;
+use crate::python_collision::args::{link_chain_from, shape};
 use crate::reachability::{self, Aabb, Capsule};
 
 /// The top 3 x 4 of a homogeneous matrix read entry by entry.
@@ -73,8 +73,8 @@ fn boxes_from(
     let tt = t_table_arm.as_array();
     if tt.shape() != [m, 4, 4] {
         return Err(PyValueError::new_err(format!(
-            "t_table_arm has shape {:?}, expected ({m}, 4, 4)",
-            tt.shape()
+            "t_table_arm has shape {}, expected ({m}, 4, 4)",
+            shape(tt.shape())
         )));
     }
     let tb = t_base_arm.as_array();
@@ -168,8 +168,8 @@ fn capsules_clear_chain<'py>(
     let (m, ns) = (s.shape()[0], s.shape()[1]);
     if s.shape()[2] != dof {
         return Err(PyValueError::new_err(format!(
-            "samples has shape {:?}, expected (M, S, {dof}) for this {dof}-joint chain",
-            s.shape()
+            "samples has shape {}, expected (M, S, {dof}) for this {dof}-joint chain",
+            shape(s.shape())
         )));
     }
     if !s.iter().all(|x| x.is_finite()) {

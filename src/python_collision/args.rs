@@ -25,6 +25,20 @@ pub(crate) fn finite(v: impl IntoIterator<Item = f64>, name: &str) -> PyResult<(
     }
 }
 
+/// An array shape as Python prints it: `(6, 3)`, `(7,)`.
+pub(crate) fn shape(s: &[usize]) -> String {
+    match s {
+        [n] => format!("({n},)"),
+        _ => format!(
+            "({})",
+            s.iter()
+                .map(|n| n.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
 /// A rigid transform from a 4 x 4 view: finite, last row [0, 0, 0, 1], rotation orthonormal.
 pub(crate) fn rigid(t: ArrayView2<'_, f64>, name: &str) -> PyResult<Affine> {
     if t.shape() != [4, 4] {
@@ -50,8 +64,8 @@ pub(crate) fn rigid(t: ArrayView2<'_, f64>, name: &str) -> PyResult<Affine> {
 pub(super) fn rigids(t: ArrayView3<'_, f64>, n: usize, name: &str) -> PyResult<Vec<Affine>> {
     if t.shape() != [n, 4, 4] {
         return err(format!(
-            "{name} has shape {:?}, expected ({n}, 4, 4)",
-            t.shape()
+            "{name} has shape {}, expected ({n}, 4, 4)",
+            shape(t.shape())
         ));
     }
     t.outer_iter().map(|m| rigid(m, name)).collect()
@@ -66,8 +80,8 @@ pub(super) fn rows(
 ) -> PyResult<Vec<Joints>> {
     if q.shape() != [n, dof] {
         return err(format!(
-            "{name} has shape {:?}, expected ({n}, {dof})",
-            q.shape()
+            "{name} has shape {}, expected ({n}, {dof})",
+            shape(q.shape())
         ));
     }
     finite(q.iter().copied(), name)?;
@@ -108,8 +122,8 @@ pub(super) fn capsules(
 ) -> PyResult<Vec<Body>> {
     if c.ncols() != 8 || c.nrows() != vs_base.len() {
         return err(format!(
-            "{name} has shape {:?}, expected ({}, 8) to match caps_vs_base",
-            c.shape(),
+            "{name} has shape {}, expected ({}, 8) to match caps_vs_base",
+            shape(c.shape()),
             vs_base.len()
         ));
     }
@@ -254,10 +268,10 @@ pub(crate) fn link_chain_from(
     let (o, a, t) = (origins.as_array(), axes.as_array(), tip.as_array());
     if o.shape()[1..] != [4, 4] || a.shape()[1] != 3 || t.shape() != [4, 4] {
         return err(format!(
-            "origins must have shape (D, 4, 4), axes (D, 3) and tip (4, 4); got {:?}, {:?}, {:?}",
-            o.shape(),
-            a.shape(),
-            t.shape()
+            "origins must have shape (D, 4, 4), axes (D, 3) and tip (4, 4); got {}, {}, {}",
+            shape(o.shape()),
+            shape(a.shape()),
+            shape(t.shape())
         ));
     }
     let dof = o.shape()[0];
@@ -269,10 +283,10 @@ pub(crate) fn link_chain_from(
     let p = prismatic.as_array();
     if a.shape()[0] != dof || p.len() != dof {
         return err(format!(
-            "axes has shape {:?} and prismatic {:?}, expected ({dof}, 3) and ({dof},) to match \
+            "axes has shape {} and prismatic {}, expected ({dof}, 3) and ({dof},) to match \
              origins",
-            a.shape(),
-            p.shape()
+            shape(a.shape()),
+            shape(p.shape())
         ));
     }
     let origins: Vec<Affine> = o

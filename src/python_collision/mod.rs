@@ -14,7 +14,7 @@ pub(crate) mod args;
 
 use args::{
     capsules, err, finite, link_chain_from, nonneg3, resolution_ok, result_dict, rigid, rigids,
-    rows, world_from,
+    rows, shape, world_from,
 };
 
 /// The robot part of the motion collision checker (see `_core.pyi`).
@@ -197,8 +197,8 @@ impl CollisionRobot {
         let nc = self.robot.open.len();
         if cc.shape() != [na, nc, 8] {
             return err(format!(
-                "caps_closed has shape {:?}, expected ({na}, {nc}, 8)",
-                cc.shape()
+                "caps_closed has shape {}, expected ({na}, {nc}, 8)",
+                shape(cc.shape())
             ));
         }
         let nm = w.objects.len();
@@ -291,8 +291,8 @@ impl CollisionRobot {
         let dof = self.dof();
         if sg.shape() != [ns, 2, dof] {
             return err(format!(
-                "segments has shape {:?}, expected ({ns}, 2, {dof}) to match mode",
-                sg.shape()
+                "segments has shape {}, expected ({ns}, 2, {dof}) to match mode",
+                shape(sg.shape())
             ));
         }
         finite(sg.iter().copied(), "segments")?;
