@@ -7,6 +7,7 @@ use super::shapes::{
 };
 use super::shapes::{Shape, Vec3};
 use crate::kinematics::{mul, Affine};
+use crate::reachability::dh_frames;
 
 mod bound;
 mod drive;
@@ -118,7 +119,19 @@ impl<'a> Ctx<'a> {
     }
 
     fn geo(&self, q: &Joints, bodies: &[Body], payload: Option<&Payload>) -> Geo {
-        let f = self.arm.frames(q);
+        // The UR arm's 7 DH frames are used in place (no copy into the 8 of a chain).
+        match self.arm {
+            ArmModel::Ur(dh) => {
+                let q6 = [q[0], q[1], q[2], q[3], q[4], q[5]];
+                Self::geo_of(&dh_frames(&q6, dh), bodies, payload)
+            }
+            ArmModel::Chain(c) => Self::geo_of(&c.frames(q)[..=c.dof()], bodies, payload),
+        }
+    }
+
+    /// The geometry for link frames `f` (`0 ..= dof`: the last one is the flange).
+    #[inline(always)]
+    fn geo_of(f: &[Affine], bodies: &[Body], payload: Option<&Payload>) -> Geo {
         let mut g = Geo {
             seg: [[[0.0; 3]; 2]; MAX_CAPSULES],
             payload: [[0.0; 4]; 3],
@@ -127,7 +140,7 @@ impl<'a> Ctx<'a> {
             *s = [apply(&f[b.frame], b.a), apply(&f[b.frame], b.b)];
         }
         if let Some(p) = payload {
-            g.payload = mul(&f[self.dof], &p.t_flange_box);
+            g.payload = mul(&f[f.len() - 1], &p.t_flange_box);
         }
         g
     }
@@ -314,7 +327,8 @@ impl<'a> Ctx<'a> {
             let dq: Joints = std::array::from_fn(|i| (n.qb[i] - n.qa[i]).abs());
             let mut disp = [0.0f64; MAX_CAPSULES + 1];
             for k in 0..nb {
-                disp[k] = (0..dof).map(|i| dq[i] * rhos[k][i]).sum();
+                // Over all MAX_JOINTS: past the dof both factors are zero and add +0 exactly.
+                disp[k] = (0..MAX_JOINTS).map(|i| dq[i] * rhos[k][i]).sum();
             }
             // Self pairs: only the joints between the two capsules' frames move one relative
             // to the other, so the pair's bound is the distal capsule's sum over those joints.
@@ -325,7 +339,7 @@ impl<'a> Ctx<'a> {
                 } else {
                     (j, i)
                 };
-                (bodies[near].frame..dof)
+                (bodies[near].frame..MAX_JOINTS)
                     .map(|k| dq[k] * rhos[far][k])
                     .sum()
             };
