@@ -3,7 +3,7 @@
 
 use super::bound::chain_rho;
 use super::*;
-use crate::collision::arm::tests::{random_chain, ur_chain};
+use crate::collision::arm::tests::{random_chain, ur_chain, ur_link};
 use crate::collision::arm::{joints, LinkChain};
 use crate::collision::shapes::sub;
 use crate::kinematics::{lcg, UrDh};
@@ -105,4 +105,96 @@ fn chain_bound_is_zero_on_the_flange_axis_under_the_last_joint() {
     let r = chain_rho(&c, 6, &[[0.0, 0.0, -0.1], [0.0, 0.0, 0.09]], &z, &z);
     assert!(r[5].abs() < 1e-15);
     assert!(r[..5].iter().all(|&x| x > 0.0));
+}
+
+#[test]
+fn ur5e_as_a_chain_gives_the_dh_verdicts_on_random_legs() {
+    // Capsules in DH frames 2, 3 and 6 and the same capsules mapped into the chain's link
+    // frames (DH frame i = chain frame i * link i - 1): the two robots bisect with different
+    // bounds, so only a pair decided at different samples may differ, rarely.
+    let dh = UrDh::UR5E;
+    let dh_bodies = [
+        (2, [0.425, 0.0, 0.138], [0.0, 0.0, 0.138], 0.06),
+        (3, [0.3922, 0.0, 0.007], [0.0, 0.0, 0.007], 0.05),
+        (6, [0.0, 0.0, 0.0], [0.0, 0.0, 0.15], 0.04),
+    ];
+    let body = |(frame, a, b, radius): (usize, Vec3, Vec3, f64), chain: bool| {
+        let (a, b) = if chain && (1..6).contains(&frame) {
+            let l = ur_link(&dh, frame - 1);
+            (apply(&l, a), apply(&l, b))
+        } else {
+            (a, b)
+        };
+        Body {
+            frame,
+            a,
+            b,
+            radius,
+            vs_base: false,
+        }
+    };
+    let make = |arm: ArmModel, chain: bool| Robot {
+        arm,
+        open: dh_bodies.iter().map(|&b| body(b, chain)).collect(),
+        self_pairs: vec![],
+        t_arm_basebox: [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, -5.0],
+        ],
+        base_half: [0.1; 3],
+    };
+    let (r_dh, r_ch) = (
+        make(ArmModel::Ur(dh), false),
+        make(ArmModel::Chain(ur_chain(&dh)), true),
+    );
+    let mut s = 21u64;
+    let mut u = || lcg(&mut s);
+    let objects: Vec<Obstacle> = (0..30)
+        .map(|k| {
+            let mut t = crate::collision::arm::tests::random_rigid(&mut u, 0.7);
+            t[2][3] = t[2][3].abs();
+            let shape = if k % 2 == 0 {
+                Shape::Box {
+                    half: [0.03 + 0.05 * u(), 0.03 + 0.05 * u(), 0.03 + 0.05 * u()],
+                }
+            } else {
+                Shape::Cylinder {
+                    radius: 0.02 + 0.04 * u(),
+                    half_height: 0.03 + 0.05 * u(),
+                }
+            };
+            Obstacle {
+                t_world: t,
+                shape,
+                margin: 0.01,
+            }
+        })
+        .collect();
+    let scene = Scene {
+        fixed: &[],
+        objects: &objects,
+    };
+    let id = [
+        [1.0, 0.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0],
+    ];
+    let (mut same, mut hits) = (0, 0);
+    let mut sc = Scratch::default();
+    for _ in 0..300 {
+        let qa: [f64; 6] = std::array::from_fn(|_| (u() - 0.5) * 6.0);
+        let qb: [f64; 6] = std::array::from_fn(|i| qa[i] + (u() - 0.5) * 2.0);
+        let leg = Leg {
+            qa: joints(&qa),
+            qb: joints(&qb),
+            mode: LegMode::Open,
+        };
+        let a = check_segment(&r_dh, &scene, &id, &leg, &[], None, 0.01, false, &mut sc);
+        let b = check_segment(&r_ch, &scene, &id, &leg, &[], None, 0.01, false, &mut sc);
+        same += usize::from(a.hits == b.hits);
+        hits += a.hits.iter().filter(|&&h| h).count();
+    }
+    assert!(hits > 100, "{hits}");
+    assert!(same >= 295, "{same} / 300");
 }
