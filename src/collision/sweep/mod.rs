@@ -59,13 +59,32 @@ struct Geo {
 pub struct Scratch {
     pairs: Vec<Pair>,
     geos: Vec<Geo>,
-    stack: Vec<Node>,
+    /// Bisection stacks of the UR arm (6 joints) and of chains (up to 7).
+    stack6: Vec<Node<6>>,
+    stack7: Vec<Node<MAX_JOINTS>>,
+}
+
+/// The bisection stack of legs with `N` joint slots.
+trait Stack<const N: usize> {
+    fn stack(&mut self) -> &mut Vec<Node<N>>;
+}
+
+impl Stack<6> for Scratch {
+    fn stack(&mut self) -> &mut Vec<Node<6>> {
+        &mut self.stack6
+    }
+}
+
+impl Stack<MAX_JOINTS> for Scratch {
+    fn stack(&mut self) -> &mut Vec<Node<MAX_JOINTS>> {
+        &mut self.stack7
+    }
 }
 
 #[derive(Clone, Copy)]
-struct Node {
-    qa: Joints,
-    qb: Joints,
+struct Node<const N: usize> {
+    qa: [f64; N],
+    qb: [f64; N],
     ga: u32,
     gb: u32,
     start: u32,
@@ -118,7 +137,7 @@ impl<'a> Ctx<'a> {
         }
     }
 
-    fn geo(&self, q: &Joints, bodies: &[Body], payload: Option<&Payload>) -> Geo {
+    fn geo(&self, q: &[f64], bodies: &[Body], payload: Option<&Payload>) -> Geo {
         // The UR arm's 7 DH frames are used in place (no copy into the 8 of a chain).
         match self.arm {
             ArmModel::Ur(dh) => {
@@ -242,6 +261,26 @@ impl<'a> Ctx<'a> {
         configs: &mut u64,
         s: &mut Scratch,
     ) -> Result<(), Excluded> {
+        // The UR arm bisects six joints, as it always did; chains all seven slots (past the
+        // dof both the joint steps and the bounds are zero).
+        match self.arm {
+            ArmModel::Ur(_) => self.leg_n::<6>(leg, bodies, payload, hits, configs, s),
+            ArmModel::Chain(_) => self.leg_n::<MAX_JOINTS>(leg, bodies, payload, hits, configs, s),
+        }
+    }
+
+    fn leg_n<const N: usize>(
+        &self,
+        leg: &Leg,
+        bodies: &[Body],
+        payload: Option<&Payload>,
+        hits: &mut [bool],
+        configs: &mut u64,
+        s: &mut Scratch,
+    ) -> Result<(), Excluded>
+    where
+        Scratch: Stack<N>,
+    {
         let payload = if leg.mode == LegMode::Carrying {
             payload
         } else {
@@ -250,9 +289,10 @@ impl<'a> Ctx<'a> {
         let nc = bodies.len();
         // rho per body: capsules, then the payload.
         let (arm, dof) = (self.arm, self.dof);
-        let mut rhos = [[0.0f64; MAX_JOINTS]; MAX_CAPSULES + 1];
+        let first = |r: Joints| -> [f64; N] { std::array::from_fn(|i| r[i]) };
+        let mut rhos = [[0.0f64; N]; MAX_CAPSULES + 1];
         for (r, b) in rhos.iter_mut().zip(bodies) {
-            *r = arm_rho(arm, b.frame, &[b.a, b.b], &leg.qa, &leg.qb);
+            *r = first(arm_rho(arm, b.frame, &[b.a, b.b], &leg.qa, &leg.qb));
         }
         if let Some(p) = payload {
             let corners: [Vec3; 8] = std::array::from_fn(|k| {
@@ -265,13 +305,13 @@ impl<'a> Ctx<'a> {
                 });
                 apply(&p.t_flange_box, c)
             });
-            rhos[nc] = arm_rho(arm, dof, &corners, &leg.qa, &leg.qb);
+            rhos[nc] = first(arm_rho(arm, dof, &corners, &leg.qa, &leg.qb));
         }
         let nb = nc + usize::from(payload.is_some());
 
         s.pairs.clear();
         s.geos.clear();
-        s.stack.clear();
+        Stack::<N>::stack(s).clear();
         let nf = self.fixed.len();
         let nt = self.target_count();
         for (c, b) in bodies.iter().enumerate() {
@@ -315,20 +355,20 @@ impl<'a> Ctx<'a> {
         s.geos.push(self.geo(&leg.qa, bodies, payload));
         s.geos.push(self.geo(&leg.qb, bodies, payload));
         *configs += 2;
-        s.stack.push(Node {
-            qa: leg.qa,
-            qb: leg.qb,
+        let len = s.pairs.len() as u32;
+        Stack::<N>::stack(s).push(Node {
+            qa: first(leg.qa),
+            qb: first(leg.qb),
             ga: 0,
             gb: 1,
             start: 0,
-            len: s.pairs.len() as u32,
+            len,
         });
-        while let Some(n) = s.stack.pop() {
-            let dq: Joints = std::array::from_fn(|i| (n.qb[i] - n.qa[i]).abs());
+        while let Some(n) = Stack::<N>::stack(s).pop() {
+            let dq: [f64; N] = std::array::from_fn(|i| (n.qb[i] - n.qa[i]).abs());
             let mut disp = [0.0f64; MAX_CAPSULES + 1];
             for k in 0..nb {
-                // Over all MAX_JOINTS: past the dof both factors are zero and add +0 exactly.
-                disp[k] = (0..MAX_JOINTS).map(|i| dq[i] * rhos[k][i]).sum();
+                disp[k] = (0..N).map(|i| dq[i] * rhos[k][i]).sum();
             }
             // Self pairs: only the joints between the two capsules' frames move one relative
             // to the other, so the pair's bound is the distal capsule's sum over those joints.
@@ -339,11 +379,9 @@ impl<'a> Ctx<'a> {
                 } else {
                     (j, i)
                 };
-                (bodies[near].frame..MAX_JOINTS)
-                    .map(|k| dq[k] * rhos[far][k])
-                    .sum()
+                (bodies[near].frame..N).map(|k| dq[k] * rhos[far][k]).sum()
             };
-            let qm: Joints = std::array::from_fn(|i| 0.5 * (n.qa[i] + n.qb[i]));
+            let qm: [f64; N] = std::array::from_fn(|i| 0.5 * (n.qa[i] + n.qb[i]));
             let gm = self.geo(&qm, bodies, payload);
             *configs += 1;
             let kept_start = s.pairs.len();
@@ -386,7 +424,7 @@ impl<'a> Ctx<'a> {
                 let gi = s.geos.len() as u32;
                 s.geos.push(gm);
                 let start = kept_start as u32;
-                s.stack.push(Node {
+                Stack::<N>::stack(s).push(Node {
                     qa: qm,
                     qb: n.qb,
                     ga: gi,
@@ -394,7 +432,7 @@ impl<'a> Ctx<'a> {
                     start,
                     len: kept,
                 });
-                s.stack.push(Node {
+                Stack::<N>::stack(s).push(Node {
                     qa: n.qa,
                     qb: qm,
                     ga: n.ga,
