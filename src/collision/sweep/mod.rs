@@ -1,5 +1,6 @@
 //! The motion check (bisection with a displacement bound, see the module comment of
-//! [`crate::collision`]) and its batch drivers over picks and over free segments.
+//! [`crate::collision`]) of one leg; the batch drivers over picks and free segments are in
+//! `drive.rs`.
 
 use super::arm::{ArmModel, Joints, MAX_JOINTS};
 use super::shapes::{
