@@ -9,6 +9,7 @@ conservative by at most ``(sqrt(3) - 1) r`` at the box's corners and exact on it
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -129,7 +130,7 @@ class CapsuleModel:
             (lo, hi) corners of each box in its frame.
         """
         f = np.ascontiguousarray
-        rest = (
+        rest: tuple[Any, ...] = (
             f(samples, dtype=np.float64),
             f(T_table_arm, dtype=np.float64),
             f(T_base_arm, dtype=np.float64),
