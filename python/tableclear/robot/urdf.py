@@ -17,7 +17,6 @@ a relative ``urdf`` path is taken from the robot file's directory), and
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
