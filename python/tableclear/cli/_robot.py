@@ -12,6 +12,7 @@ import typer
 from rich.table import Table
 
 from tableclear.cli._app import app, console
+from tableclear.errors import UserInputError
 from tableclear.robot import RobotModel, load_robot
 from tableclear.robot.kinematics import kinematics_of
 from tableclear.robot.model import UrdfArmSpec
@@ -78,6 +79,63 @@ def show_cmd(
 ) -> None:
     """Print a robot model's arm, base and gripper figures."""
     console.print(robot_summary(load_robot(file)))
+
+
+@robot_app.command("capsules")
+def capsules_cmd(
+    file: Annotated[Path, typer.Argument(help="Robot file with a URDF arm (arm: {urdf: ...}).")],
+    padding: Annotated[
+        float, typer.Option(help="Grow every capsule's radius by this much, m.")
+    ] = 0.005,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", help="Write the collision section here (else print it)."),
+    ] = None,
+) -> None:
+    """Fit collision capsules to a URDF arm's link geometry and print them as the robot
+    file's ``collision`` section (conservative: each capsule holds its links' convex hull).
+
+    The fingers (links behind the gripper's own joints) are left out: add ``finger-*``
+    capsules, and list the capsules to exempt from the base check in ``base_exempt``."""
+    import yaml
+
+    from tableclear._io import atomic_write_text
+    from tableclear.robot.capsule_fit import fit_chain_capsules
+
+    robot = load_robot(file)
+    if not isinstance(robot.arm, UrdfArmSpec):
+        raise UserInputError(f"{file}: arm: not a URDF arm; capsules are fitted to URDF links")
+    arm = robot.arm
+    fit = fit_chain_capsules(arm.urdf, arm.base_link, arm.tip_link, padding)
+    if not fit.capsules:
+        raise UserInputError(
+            f"{arm.urdf}: no link of the chain {arm.base_link} -> {arm.tip_link} has a "
+            "<collision> or <visual> geometry to fit capsules to"
+        )
+    height = robot.collision.base_height if robot.collision is not None else 0.35
+    section = {
+        "collision": {
+            "capsules": [c.to_spec() for c in fit.capsules],
+            "base_exempt": [fit.capsules[0].name] if fit.capsules[0].frame == 0 else [],
+            "base_height": height,
+        }
+    }
+    notes = [
+        f"# Fitted by `tableclear robot capsules {file}` to {arm.urdf} (padding {padding:g} m).",
+        "# Each capsule holds the convex hull of its links' geometry in its link frame.",
+    ]
+    if fit.skipped:
+        notes.append("# Left out (behind joints off the arm chain): " + ", ".join(fit.skipped))
+    if fit.no_geometry:
+        notes.append("# Links without geometry: " + ", ".join(fit.no_geometry))
+    if robot.collision is None:
+        notes.append("# base_height 0.35 m is a placeholder: give your base's body height.")
+    text = "\n".join(notes) + "\n" + yaml.safe_dump(section, sort_keys=False)
+    if out is None:
+        console.print(text, markup=False, highlight=False, soft_wrap=True)
+    else:
+        atomic_write_text(out, text)
+        console.print(f"wrote {len(fit.capsules)} capsules to {out}")
 
 
 objects_app = typer.Typer(
