@@ -137,7 +137,10 @@ def _geometry_points(geom: Any, base_dir: Path, src: str, link: str) -> FloatArr
     """Points whose convex hull holds one URDF geometry, in its own frame."""
     if geom.box is not None:
         h = np.asarray(geom.box.size, dtype=np.float64) / 2
-        return np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
+        corners: FloatArray = np.array(
+            [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=np.float64
+        )
+        return corners * h
     if geom.cylinder is not None:
         r = float(geom.cylinder.radius) / math.cos(math.pi / CIRCLE_POINTS)
         half = float(geom.cylinder.length) / 2
@@ -180,7 +183,7 @@ def _mesh_points(mesh: Any, base_dir: Path, src: str, link: str) -> FloatArray:
         loaded = trimesh.load(str(found), force="mesh")
     except Exception as e:  # trimesh raises many kinds on bad files
         raise UserInputError(f"{src}: link {link!r}: cannot read mesh {found}: {e}") from e
-    v = np.asarray(loaded.vertices, dtype=np.float64)
+    v = np.asarray(getattr(loaded, "vertices", ()), dtype=np.float64).reshape(-1, 3)
     if not len(v):
         raise UserInputError(f"{src}: link {link!r}: mesh {found} has no vertices")
     scale = 1.0 if mesh.scale is None else np.asarray(mesh.scale, dtype=np.float64)
