@@ -76,7 +76,7 @@ class RobotView:
     scene_api
         Where to draw.
     robot
-        The robot model (DH lengths, mount, footprint, gripper, capsules).
+        The robot model (arm, mount, footprint, gripper, capsules).
     """
 
     def __init__(self, scene_api: viser.SceneApi, robot: RobotModel) -> None:
@@ -96,7 +96,8 @@ class RobotView:
         )
         wxyz, pos = viser_pose(robot.T_base_arm)
         s.add_frame("/robot/arm", show_axes=False, wxyz=wxyz, position=pos)
-        self.links = [s.add_frame(f"/robot/arm/link{i}", show_axes=False) for i in range(7)]
+        d = self._kin.dof
+        self.links = [s.add_frame(f"/robot/arm/link{i}", show_axes=False) for i in range(d + 1)]
         for k, (i, a, b, r, colour) in enumerate(arm_parts(robot)):
             v, f = cylinder(a, b, r)
             s.add_mesh_simple(f"/robot/arm/link{i}/part{k}", v, f, color=colour)
@@ -128,14 +129,15 @@ class RobotView:
 
     def _gripper(self, s: viser.SceneApi) -> None:
         tcp = self.robot.T_flange_tcp
+        flange = f"/robot/arm/link{self._kin.dof}"
         z_tcp = float(tcp[2, 3])
         v, f = cylinder(np.zeros(3), np.array([0.0, 0.0, z_tcp - 0.06]), 0.037)
-        s.add_mesh_simple("/robot/arm/link6/gripper-body", v, f, color=(40, 40, 40))
+        s.add_mesh_simple(f"{flange}/gripper-body", v, f, color=(40, 40, 40))
         wxyz, _ = viser_pose(tcp)
         for side, y in (("left", 0.0425), ("right", -0.0425)):
             p = tcp @ np.array([0.0, y, -0.02, 1.0])
             s.add_box(
-                f"/robot/arm/link6/finger-{side}",
+                f"{flange}/finger-{side}",
                 (30, 30, 30),
                 (0.02, 0.01, 0.06),
                 wxyz=wxyz,
