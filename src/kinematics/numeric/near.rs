@@ -71,16 +71,18 @@ mod tests {
     use crate::kinematics::numeric::frames::from_xyz_rpy;
     use crate::kinematics::numeric::JointKind;
 
+    const H: f64 = std::f64::consts::FRAC_PI_2;
+
     /// A 7-joint arm with Panda-like offsets.
     fn arm() -> Chain {
         let o = [
             from_xyz_rpy([0.0, 0.0, 0.333], [0.0, 0.0, 0.0]),
-            from_xyz_rpy([0.0, 0.0, 0.0], [-1.5708, 0.0, 0.0]),
-            from_xyz_rpy([0.0, -0.316, 0.0], [1.5708, 0.0, 0.0]),
-            from_xyz_rpy([0.0825, 0.0, 0.0], [1.5708, 0.0, 0.0]),
-            from_xyz_rpy([-0.0825, 0.384, 0.0], [-1.5708, 0.0, 0.0]),
-            from_xyz_rpy([0.0, 0.0, 0.0], [1.5708, 0.0, 0.0]),
-            from_xyz_rpy([0.088, 0.0, 0.0], [1.5708, 0.0, 0.0]),
+            from_xyz_rpy([0.0, 0.0, 0.0], [-H, 0.0, 0.0]),
+            from_xyz_rpy([0.0, -0.316, 0.0], [H, 0.0, 0.0]),
+            from_xyz_rpy([0.0825, 0.0, 0.0], [H, 0.0, 0.0]),
+            from_xyz_rpy([-0.0825, 0.384, 0.0], [-H, 0.0, 0.0]),
+            from_xyz_rpy([0.0, 0.0, 0.0], [H, 0.0, 0.0]),
+            from_xyz_rpy([0.088, 0.0, 0.0], [H, 0.0, 0.0]),
         ];
         let tip = from_xyz_rpy([0.0, 0.0, 0.107], [0.0, 0.0, 0.0]);
         Chain::new(
