@@ -33,17 +33,7 @@ fn chain_from(
     }
     let origins: Vec<Affine> = o.outer_iter().map(|m| affine(|r, c| m[[r, c]])).collect();
     let axes: Vec<[f64; 3]> = a.outer_iter().map(|v| [v[0], v[1], v[2]]).collect();
-    let kinds: Vec<JointKind> = prismatic
-        .as_array()
-        .iter()
-        .map(|&p| {
-            if p {
-                JointKind::Prismatic
-            } else {
-                JointKind::Revolute
-            }
-        })
-        .collect();
+    let kinds = JointKind::from_flags(prismatic.as_array().iter().copied());
     let lower: Vec<f64> = lower.as_array().to_vec();
     let upper: Vec<f64> = upper.as_array().to_vec();
     Chain::new(

@@ -297,16 +297,7 @@ pub(crate) fn link_chain_from(
     let prismatic: Vec<bool> = p.to_vec();
     let tip = rigid(t, "tip")?;
     // The IK bindings' checks, by building their chain (limits do not matter here).
-    let kinds: Vec<JointKind> = prismatic
-        .iter()
-        .map(|&p| {
-            if p {
-                JointKind::Prismatic
-            } else {
-                JointKind::Revolute
-            }
-        })
-        .collect();
+    let kinds = JointKind::from_flags(prismatic.iter().copied());
     let (lo, hi) = (vec![-1.0; dof], vec![1.0; dof]);
     Chain::new(&origins, &axes, &kinds, &tip, &lo, &hi).map_err(PyValueError::new_err)?;
     LinkChain::new(&origins, &axes, &prismatic, &tip).map_err(PyValueError::new_err)

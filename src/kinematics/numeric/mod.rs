@@ -77,6 +77,22 @@ pub enum JointKind {
     Prismatic,
 }
 
+impl JointKind {
+    /// The kinds of joints from their prismatic flags (the bindings' `prismatic` arrays).
+    pub fn from_flags(prismatic: impl IntoIterator<Item = bool>) -> Vec<JointKind> {
+        prismatic
+            .into_iter()
+            .map(|p| {
+                if p {
+                    JointKind::Prismatic
+                } else {
+                    JointKind::Revolute
+                }
+            })
+            .collect()
+    }
+}
+
 /// A serial chain: base link to tip link through `dof` movable joints.
 #[derive(Clone, Debug)]
 pub struct Chain {
