@@ -207,3 +207,67 @@ def test_scene_check_and_random_with_a_library(tmp_path: Path) -> None:
     classes = {o["class"] for o in yaml.safe_load(out.read_text())["objects"]}
     assert classes == {"dinner_plate", "mug", "tumbler", "fork"}
     assert "valid" in ok(run("scene", "check", out, "--objects", TABLEWARE, "--robot", "ur10e"))
+
+
+URDF_LIMIT = '<limit lower="-3" upper="3" effort="1" velocity="1"/>'
+
+
+def _urdf_robot(tmp_path: Path, urdf_text: str, base: str, tip: str, dof: int) -> Path:
+    (tmp_path / "arm.urdf").write_text(urdf_text)
+    data = yaml.safe_load((ROOT / "examples/data/panda_holonomic.yaml").read_text())
+    data.pop("collision")
+    data["arm"].update(urdf="arm.urdf", base_link=base, tip_link=tip, home=[0.0] * dof)
+    for k in ("max_acceleration", "max_jerk"):
+        data["arm"][k] = [1.0] * dof
+    f = tmp_path / "robot.yaml"
+    f.write_text(yaml.safe_dump(data))
+    return f
+
+
+def _chain(n: int, limit: str = URDF_LIMIT, extra: str = "") -> str:
+    links = "".join(f'<link name="l{i}"/>' for i in range(n + 1))
+    joints = "".join(
+        f'<joint name="j{i}" type="revolute"><parent link="l{i - 1}"/><child link="l{i}"/>'
+        f'<origin xyz="0 0 0.1"/><axis xyz="0 0 1"/>{limit}</joint>'
+        for i in range(1, n + 1)
+    )
+    return f'<?xml version="1.0"?><robot name="t">{links}{joints}{extra}</robot>'
+
+
+@pytest.mark.parametrize(
+    ("case", "needles"),
+    [
+        ("missing link", ["robot.yaml: arm.urdf", "arm.urdf", "tip_link 'l9' is not a <link>"]),
+        ("not serial", ["robot.yaml: arm.urdf", "link 'l3' is the child of joints"]),
+        ("no limits", ["robot.yaml: arm.urdf", "joint 'j1' has no <limit"]),
+        ("too few joints", ["robot.yaml: arm.urdf", "has 5 movable joints", "6 or 7"]),
+    ],
+)
+def test_bad_urdf_arms_exit_2_naming_the_files_and_element(
+    case: str, needles: list[str], tmp_path: Path
+) -> None:
+    if case == "missing link":
+        f = _urdf_robot(tmp_path, _chain(6), "l0", "l9", 6)
+    elif case == "not serial":
+        loop = '<joint name="loop" type="fixed"><parent link="l1"/><child link="l3"/></joint>'
+        f = _urdf_robot(tmp_path, _chain(6, extra=loop), "l0", "l6", 6)
+    elif case == "no limits":
+        f = _urdf_robot(tmp_path, _chain(6, limit=""), "l0", "l6", 6)
+    else:
+        f = _urdf_robot(tmp_path, _chain(5), "l0", "l5", 5)
+    bad(run("robot", "show", f), *needles)
+    bad(run("plan", SCENE, "--robot", f, "--objects", TABLEWARE, *COARSE), *needles)
+
+
+def test_a_urdf_robot_file_plans_from_the_command_line() -> None:
+    text = ok(
+        run(
+            "plan",
+            ROOT / "examples/data/panda_scene.yaml",
+            "--robot",
+            ROOT / "examples/data/panda_holonomic.yaml",
+            "--objects",
+            ROOT / "examples/data/panda_tableware.yaml",
+        )
+    )
+    assert "optimal (proven)" in text and "cup-1" in text and "plate-2" in text
