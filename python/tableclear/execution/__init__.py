@@ -31,14 +31,8 @@ from tableclear.execution.records import (
     Sample,
     StepRecord,
 )
-from tableclear.execution.replan import (
-    ObjectActions,
-    RemainingProblem,
-    actions_from_costs,
-    refine_actions,
-    remaining_problem,
-    sequence_cost,
-)
+from tableclear.execution.remaining import RemainingProblem, remaining_problem, sequence_cost
+from tableclear.execution.replan import ObjectActions, actions_from_costs, refine_actions
 from tableclear.execution.simulate import execute, match_truth
 from tableclear.execution.tray import NavGraph, Tray
 

@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from tableclear.execution.replan import ObjectActions, RemainingProblem
+from tableclear.execution.remaining import RemainingProblem
+from tableclear.execution.replan import ObjectActions
 from tableclear.execution.views import Exploration, ViewRecord
 from tableclear.planning import Plan
 

@@ -53,15 +53,14 @@ from tableclear.execution.records import (
     ReplanRecord,
     StepRecord,
 )
+from tableclear.execution.remaining import RemainingProblem, remaining_problem
 from tableclear.execution.replan import (
     ObjectActions,
-    RemainingProblem,
     actions_from_costs,
     checker_of,
     geometry_aware,
     refine_actions,
     refined_world,
-    remaining_problem,
 )
 from tableclear.execution.timeline import Motion, Timeline
 from tableclear.execution.tray import NavGraph, Tray

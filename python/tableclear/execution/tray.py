@@ -6,7 +6,7 @@ A plan with a tray (``tableclear-scene/2``) interleaves drop-off visits with the
 the slots taken, the objects on it, and the schedule of the plan in force keyed by object
 ("after grasping object n, go to drop-off d"), so that a grasp that fails and is retried
 keeps its visit; a replan replaces the schedule (:meth:`Tray.follow`, from
-:meth:`~tableclear.execution.replan.RemainingProblem.visits`). :class:`NavGraph` is the
+:meth:`~tableclear.execution.remaining.RemainingProblem.visits`). :class:`NavGraph` is the
 closed navigation matrix with the drop-offs as extra nodes, so that a drive to or from a
 drop-off, and a drive between bases whose closed time is a chain through a drop-off, is
 recovered like any other (:func:`~tableclear.execution.motion.planned_drive`).
@@ -25,7 +25,8 @@ import numpy as np
 from tableclear.costs.navigation import NavWorld
 from tableclear.costs.problem import CostModel
 from tableclear.execution.motion import BaseDrive, planned_drive
-from tableclear.execution.replan import ObjectActions, sequence_cost
+from tableclear.execution.remaining import sequence_cost
+from tableclear.execution.replan import ObjectActions
 from tableclear.geometry import FloatArray
 
 
