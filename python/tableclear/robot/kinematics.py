@@ -73,9 +73,9 @@ class Kinematics(ABC):
     prismatic: BoolArray
 
     @classmethod
-    def of(cls, robot: RobotModel, tol: float = 1e-9) -> Kinematics:
+    def of(cls, robot: RobotModel) -> Kinematics:
         """The kinematics of a robot model's arm (:func:`kinematics_of`)."""
-        return kinematics_of(robot) if tol == 1e-9 else _build(robot, tol)
+        return kinematics_of(robot)
 
     def _check_q(self, q: FloatArray) -> tuple[FloatArray, bool]:
         qa = np.asarray(q, dtype=np.float64)
@@ -250,7 +250,7 @@ class ChainKinematics(Kinematics):
         self.arm = arm
         self.chain: SerialChain = arm.chain
         c = self.chain
-        self.tol = max(tol, 1e-9)
+        self.tol = tol
         self.dof = c.dof
         self.lower, self.upper = c.lower, c.upper
         v = c.velocity if arm.max_velocity is None else np.minimum(c.velocity, arm.max_velocity)
@@ -275,7 +275,7 @@ class ChainKinematics(Kinematics):
     def ik(self, T_arm_flange: FloatArray) -> IkSolutions:
         """Up to 8 distinct solutions per pose (see :meth:`SerialChain.ik`)."""
         t = np.asarray(T_arm_flange, dtype=np.float64).reshape(-1, 4, 4)
-        sol = self.chain.ik(t, self.slots, tol=max(self.tol, 1e-6))
+        sol = self.chain.ik(t, self.slots, tol=self.tol)
         return IkSolutions(sol.q, sol.valid)
 
     def ik_near(self, T_arm_flange: FloatArray, seeds: FloatArray) -> tuple[FloatArray, BoolArray]:
@@ -284,7 +284,7 @@ class ChainKinematics(Kinematics):
         t = np.ascontiguousarray(np.asarray(T_arm_flange, dtype=np.float64).reshape(-1, 4, 4))
         s = np.ascontiguousarray(np.asarray(seeds, dtype=np.float64).reshape(-1, self.dof))
         q, ok = _core.numeric_ik_near(
-            c.origins, c.axes, c.prismatic, c.tip, c.lower, c.upper, t, s, tol=max(self.tol, 1e-6)
+            c.origins, c.axes, c.prismatic, c.tip, c.lower, c.upper, t, s, tol=self.tol
         )
         return q, ok
 
@@ -311,11 +311,9 @@ class ChainKinematics(Kinematics):
         return p, c_flange, r
 
 
-def _build(robot: RobotModel, tol: float | None = None) -> Kinematics:
+def _build(robot: RobotModel) -> Kinematics:
     arm = robot.arm
-    if isinstance(arm, UrdfArmSpec):
-        return ChainKinematics(arm) if tol is None else ChainKinematics(arm, tol)
-    return ArmKinematics(arm) if tol is None else ArmKinematics(arm, tol)
+    return ChainKinematics(arm) if isinstance(arm, UrdfArmSpec) else ArmKinematics(arm)
 
 
 def kinematics_of(robot: RobotModel) -> Kinematics:
