@@ -204,7 +204,7 @@ def test_the_reach_bound_holds_for_every_sampled_configuration(panda: ChainKinem
 def test_tracking_ik_stays_next_to_its_seed(panda: ChainKinematics) -> None:
     q0 = random_q(panda, 400, seed=3)
     # Keep configurations well inside the limits, so a 5 cm move stays within them.
-    mid, half = (panda.lower + panda.upper) / 2, (panda.upper - panda.lower) / 2
+    mid = (panda.lower + panda.upper) / 2
     q0 = mid + 0.7 * (q0 - mid)
     T = panda.fk(q0)
     T[:, 2, 3] -= 0.05
@@ -218,7 +218,28 @@ def test_tracking_ik_stays_next_to_its_seed(panda: ChainKinematics) -> None:
     assert np.median(step) < 0.3
     assert (step < 1.0).mean() > 0.99
     assert np.isnan(q[~ok]).all()
-    assert half.min() > 0
+
+
+def test_the_ur_kernels_ik_near_picks_the_branch_of_the_seed() -> None:
+    """The UR arm's ik_near solves the pose, and no farther from the seed than q0, a
+    solution itself: with the seed a little off q0, that is q0's branch (up to whole turns)
+    but where two branches nearly meet."""
+    kin = kinematics_of(load_robot())
+    rng = np.random.default_rng(4)
+    q0 = rng.uniform(-math.pi, math.pi, (300, 6))
+    seed = q0 + rng.normal(0.0, 0.01, q0.shape)
+    T = kin.fk(q0)
+    q, ok = kin.ik_near(T, seed)
+    assert ok.all()
+    np.testing.assert_allclose(kin.fk(q), T, atol=1e-9)
+
+    def dist(a: np.ndarray) -> np.ndarray:
+        out: np.ndarray = np.abs((a - seed + math.pi) % (2 * math.pi) - math.pi).max(axis=1)
+        return out
+
+    assert (dist(q) <= dist(q0) + 1e-7).all()
+    same = np.abs((q - q0 + math.pi) % (2 * math.pi) - math.pi).max(axis=1) < 1e-7
+    assert same.mean() > 0.98
 
 
 # -- the UR5e from URDF against the DH model ------------------------------------------
