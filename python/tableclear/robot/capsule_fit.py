@@ -203,13 +203,14 @@ def fit_chain_capsules(
     chain = load_urdf_chain(path, base_link, tip_link)
     robot = _load_urdf(path).robot
     parent: dict[str, Any] = {j.child: j for j in robot.joints}
+    child_of = {j.name: j.child for j in robot.joints}
+    links = {k.name: k for k in robot.links}
     # Which frame each link rides on, and the link's pose in that frame (a fixed transform).
     frame_link = {base_link: 0}
     for i, name in enumerate(chain.joint_names[:-1], start=1):
-        frame_link[next(j.child for j in robot.joints if j.name == name)] = i
+        frame_link[child_of[name]] = i
     d = chain.dof
-    last_child = next(j.child for j in robot.joints if j.name == chain.joint_names[-1])
-    chain_joints = set(chain.joint_names)
+    last_child = child_of[chain.joint_names[-1]]
     carried: dict[int, list[tuple[str, FloatArray]]] = {}
     skipped: list[str] = []
     for link in robot.links:
@@ -217,13 +218,11 @@ def fit_chain_capsules(
         at, ok = link.name, True
         while at not in frame_link and at != last_child and at != tip_link:
             j = parent.get(at)
-            if j is None or (j.type != "fixed" and j.name not in chain_joints):
+            # The walk stops at the chain's links, so a movable joint here is off the chain.
+            if j is None or j.type != "fixed":
                 ok = False
                 if j is not None:
                     skipped.append(link.name)
-                break
-            if j.type != "fixed":  # pragma: no cover - children of chain joints are frames
-                ok = False
                 break
             T = (np.eye(4) if j.origin is None else np.asarray(j.origin)) @ T
             at = j.parent
@@ -241,7 +240,7 @@ def fit_chain_capsules(
     for frame in sorted(carried):
         pts, names = [], []
         for name, T in carried[frame]:
-            link = next(k for k in robot.links if k.name == name)
+            link = links[name]
             shapes = link.collisions or link.visuals
             if not shapes:
                 empty.append(name)
