@@ -70,13 +70,28 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3, help="coarse and refine runs per scene")
     ap.add_argument("-v", "--verbose", action="store_true", help="one line per scene")
     ap.add_argument("--direct", action="store_true", help="no intermediate level")
+    ap.add_argument(
+        "--l1-half-xy", type=float, default=None, help="the first level's box, m (default ±0.2)"
+    )
+    ap.add_argument(
+        "--l1-half-yaw", type=float, default=None, help="the first level's box, deg (default ±90)"
+    )
     ap.add_argument("--polish", action="store_true", help="with the pose polish (polish_level)")
     args = ap.parse_args()
     fine = (
         args.fine_lambda if args.fine_lambda is not None else DEFAULT_FINE[0],
         args.fine_phi if args.fine_phi is not None else DEFAULT_FINE[1],
     )
-    via = [] if args.direct else usable_via(DEFAULT_VIA, fine, COARSE)
+    ladder = list(DEFAULT_VIA)
+    if args.l1_half_xy is not None or args.l1_half_yaw is not None:
+        l1 = ladder[0]
+        ladder[0] = Level(
+            l1.lam,
+            l1.phi_deg,
+            l1.half_xy if args.l1_half_xy is None else args.l1_half_xy,
+            l1.half_yaw_deg if args.l1_half_yaw is None else args.l1_half_yaw,
+        )
+    via = [] if args.direct else usable_via(ladder, fine, COARSE)
     polish = polish_level(fine) if args.polish else None
     steps, grid = [], COARSE
     for v in (*via, Level(*fine, args.half_xy, args.half_yaw)):
