@@ -1,10 +1,11 @@
 //! PyO3 bindings of the capsule checks (`reachability.rs`), registered by `python.rs`.
 
+use numpy::ndarray::ArrayView3;
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use crate::collision::{Joints, MAX_JOINTS};
+use crate::collision::Joints;
 use crate::kinematics::Affine;
 use crate::python::dh_from;
 use crate::python_collision::args::{link_chain_from, shape};
@@ -116,26 +117,14 @@ fn capsules_clear<'py>(
 ) -> PyResult<Bound<'py, PyArray1<bool>>> {
     let p = dh_from(&dh)?;
     let s = samples.as_array();
-    let (m, ns) = (s.shape()[0], s.shape()[1]);
+    let m = s.shape()[0];
     if s.shape()[2] != 6 {
         return Err(PyValueError::new_err("samples must have shape (M, S, 6)"));
     }
     let lims = [&table_lo, &table_hi, &base_lo, &base_hi];
     let b = boxes_from(m, &t_table_arm, &t_base_arm, lims)?;
     let capsules = capsules_from(&caps, &vs_base, 6)?;
-    let rows: Vec<Vec<[f64; 6]>> = (0..m)
-        .map(|i| {
-            (0..ns)
-                .map(|k| {
-                    let mut q = [0.0; 6];
-                    for (j, qj) in q.iter_mut().enumerate() {
-                        *qj = s[[i, k, j]];
-                    }
-                    q
-                })
-                .collect()
-        })
-        .collect();
+    let rows: Vec<Vec<[f64; 6]>> = sample_rows(&s, 6);
     let out = py.detach(|| {
         reachability::rows_clear(&p, &rows, &b.tts, &b.t_base, &capsules, &b.table, &b.base)
     });
@@ -165,7 +154,7 @@ fn capsules_clear_chain<'py>(
     let chain = link_chain_from(&origins, &axes, &prismatic, &tip)?;
     let dof = chain.dof();
     let s = samples.as_array();
-    let (m, ns) = (s.shape()[0], s.shape()[1]);
+    let m = s.shape()[0];
     if s.shape()[2] != dof {
         return Err(PyValueError::new_err(format!(
             "samples has shape {}, expected (M, S, {dof}) for this {dof}-joint chain",
@@ -178,19 +167,7 @@ fn capsules_clear_chain<'py>(
     let lims = [&table_lo, &table_hi, &base_lo, &base_hi];
     let b = boxes_from(m, &t_table_arm, &t_base_arm, lims)?;
     let capsules = capsules_from(&caps, &vs_base, dof)?;
-    let rows: Vec<Vec<Joints>> = (0..m)
-        .map(|i| {
-            (0..ns)
-                .map(|k| {
-                    let mut q = [0.0; MAX_JOINTS];
-                    for (j, qj) in q.iter_mut().enumerate().take(dof) {
-                        *qj = s[[i, k, j]];
-                    }
-                    q
-                })
-                .collect()
-        })
-        .collect();
+    let rows: Vec<Vec<Joints>> = sample_rows(&s, dof);
     let out = py.detach(|| {
         reachability::rows_clear_by(
             |q: &Joints| chain.frames(q),
@@ -203,6 +180,18 @@ fn capsules_clear_chain<'py>(
         )
     });
     Ok(out.into_pyarray(py))
+}
+
+/// The (M, S, D) samples as M rows of S joint vectors, the first `dof` of `N` entries set.
+fn sample_rows<const N: usize>(s: &ArrayView3<'_, f64>, dof: usize) -> Vec<Vec<[f64; N]>> {
+    let (m, ns) = (s.shape()[0], s.shape()[1]);
+    (0..m)
+        .map(|i| {
+            (0..ns)
+                .map(|k| std::array::from_fn(|j| if j < dof { s[[i, k, j]] } else { 0.0 }))
+                .collect()
+        })
+        .collect()
 }
 
 /// Adds this module's functions to `tableclear._core`.
