@@ -39,11 +39,12 @@ from typing import Any
 from tableclear.costs.collisions import DEFAULT_MARGIN
 from tableclear.costs.problem import compute_costs, to_problem
 from tableclear.errors import UserInputError
-from tableclear.pipeline import ScenePlan, plan_scene
+from tableclear.pipeline import ScenePlan
 from tableclear.planning import Plan, solve
 from tableclear.planning.solve import DEFAULT_METHOD, Progress
 from tableclear.reachability.cache import NpzCache
 from tableclear.reachability.candidates import Region, grid_problems
+from tableclear.reachability.memo import PoseMemo
 from tableclear.robot.model import RobotModel
 from tableclear.scene.library import ObjectLibrary
 from tableclear.scene.schema import Scene
@@ -341,8 +342,21 @@ def refine_plan(
         "object_collisions": object_collisions,
         "margin": margin,
     }
+    # One memo for every stage: a (grasp, base pose) outcome found on one grid is not
+    # evaluated again on the next (the earlier plans' poses, the boxes' centres).
+    memo = PoseMemo()
+
+    def stage(
+        lam: float, phi_deg: float, region: Region | None, rob: RobotModel | None
+    ) -> ScenePlan:
+        costs = compute_costs(
+            scene, robot=rob, lam=lam, phi_deg=phi_deg, region=region, memo=memo, **cost_opts
+        )
+        problem = to_problem(costs)
+        return ScenePlan(scene, costs, problem, solve(problem, **opts))
+
     t0 = time.perf_counter()
-    sp = plan_scene(scene, lam=coarse[0], phi_deg=coarse[1], robot=robot, **cost_opts, **opts)
+    sp = stage(coarse[0], coarse[1], None, robot)
     t1 = time.perf_counter()
     seconds = {
         "coarse_costs": sp.costs.seconds.get("total", 0.0),
@@ -350,13 +364,6 @@ def refine_plan(
         "coarse": t1 - t0,
     }
     rob = sp.costs.robot
-
-    def stage(lam: float, phi_deg: float, region: Region) -> ScenePlan:
-        costs = compute_costs(
-            scene, robot=rob, lam=lam, phi_deg=phi_deg, region=region, **cost_opts
-        )
-        problem = to_problem(costs)
-        return ScenePlan(scene, costs, problem, solve(problem, **opts))
 
     if not sp.steps:  # nothing to plan: the coarse stage is the answer
         seconds.update(
@@ -393,14 +400,14 @@ def refine_plan(
     vias: list[ScenePlan] = []
     grid = coarse
     for v in usable_via(via, fine, coarse):
-        vias.append(stage(v.lam, v.phi_deg, region_for(v, grid)))
+        vias.append(stage(v.lam, v.phi_deg, region_for(v, grid), rob))
         advance(vias[-1])
         grid = (v.lam, v.phi_deg)
     t2 = time.perf_counter()
     via_costs = sum(v.costs.seconds.get("total", 0.0) for v in vias)
     region = region_for(Level(fine[0], fine[1], half_xy, half_yaw_deg, fixed_fine), grid)
     t_costs = time.perf_counter()
-    out = stage(fine[0], fine[1], region)
+    out = stage(fine[0], fine[1], region, rob)
     t3 = time.perf_counter()
     fine_costs = out.costs.seconds.get("total", 0.0)
     seconds.update(
@@ -423,7 +430,7 @@ def refine_plan(
         fine_plan = out
         plans.append(out)
         region = polish_region(out, polish) | earlier_poses(plans, polish.lam, polish.phi_deg)
-        moved = stage(polish.lam, polish.phi_deg, region)
+        moved = stage(polish.lam, polish.phi_deg, region, rob)
         if better_or_equal(moved.plan, out.plan):
             out = moved
         seconds["polish"] = time.perf_counter() - t3

@@ -40,6 +40,7 @@ from tableclear.errors import UserInputError
 from tableclear.geometry import FloatArray, IntArray
 from tableclear.reachability.cache import NpzCache
 from tableclear.reachability.candidates import GridSpec, Region, grid_budget_problem
+from tableclear.reachability.memo import PoseMemo
 from tableclear.robot.kinematics import kinematics_of
 from tableclear.robot.model import RobotModel, default_robot
 from tableclear.scene.library import ObjectLibrary, default_library
@@ -174,6 +175,7 @@ def compute_costs(
     margin: float = DEFAULT_MARGIN,
     resolution: float = DEFAULT_RESOLUTION,
     region: Region | None = None,
+    memo: PoseMemo | None = None,
 ) -> CostModel:
     """Reachability, filters, pick times, collisions and navigation times of a scene.
 
@@ -213,6 +215,10 @@ def compute_costs(
         sees only them, so the result equals the whole grid's costs with the base poses
         outside dropped before the reduce stage (and the navigation closure taken over the
         region's poses). The coarse-to-fine planner (:mod:`tableclear.refine`) uses it.
+    memo
+        A :class:`~tableclear.reachability.memo.PoseMemo` shared with cost computations on
+        other grids of the same scene: the (grasp, base pose) outcomes it holds are not
+        evaluated again (the same costs either way; the coarse-to-fine planner's levels).
     """
     if not (np.isfinite(margin) and margin >= 0):
         raise UserInputError(f"margin must be a finite length >= 0 in m, got {margin!r}")
@@ -234,7 +240,7 @@ def compute_costs(
         seconds[name] = clock[-1] - clock[-2]
 
     aware = object_collisions and rob.collision is not None
-    reach = reachability_stage(scene, rob, lib, grid, cache, sweep=aware, region=region)
+    reach = reachability_stage(scene, rob, lib, grid, cache, sweep=aware, region=region, memo=memo)
     lap("reachability")
     poses = filter_stage(scene, rob, grid, reach, warnings)
     lap("filters")

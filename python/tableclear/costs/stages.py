@@ -39,6 +39,7 @@ from tableclear.reachability.candidates import (
     Region,
     grasp_candidates_on_tables,
 )
+from tableclear.reachability.memo import PoseMemo
 from tableclear.reachability.objects import (
     ObjectObstacles,
     PickChecker,
@@ -125,12 +126,14 @@ def reachability_stage(
     cache: NpzCache,
     sweep: bool = False,
     region: Region | None = None,
+    memo: PoseMemo | None = None,
 ) -> _Reach:
     """Candidate base poses of every (object, grasp), evaluated together per table (one batch
     IK per stage, cached per grasp), each against its object's own table block; ``sweep``:
     the branch kept per base pose is the fastest whose whole pick clears that table, the base
     and the arm itself; ``region``: only the grid poses in it are candidates (the poses
-    outside are never evaluated, which is what makes a fine grid cheap around a few poses)."""
+    outside are never evaluated, which is what makes a fine grid cheap around a few poses);
+    ``memo``: outcomes per (grasp, base pose) shared with other grids (:class:`PoseMemo`)."""
     owners: list[tuple[int, str]] = []
     T_world_tcps: list[FloatArray] = []
     payloads = []
@@ -138,9 +141,10 @@ def reachability_stage(
     table_of = np.array([scene.table_index(o) for o in scene.objects], dtype=np.int64)
     for n, obj in enumerate(scene.objects):
         cls = library[obj.class_name]
+        T_world_object = obj.T_world_object
         for g in cls.grasps:
             owners.append((n, g.name))
-            T_world_tcps.append(obj.T_world_object @ g.T_object_tcp)
+            T_world_tcps.append(T_world_object @ g.T_object_tcp)
             payloads.append(grasp_payload(cls, g.T_object_tcp, robot, library.gripper_stroke))
             on.append(int(table_of[n]))
     # Per-box objects: each object's grasps are evaluated in its own part of the region,
@@ -163,6 +167,7 @@ def reachability_stage(
         payloads=[payloads[i] for i in live],
         region=region if parts is None else None,
         regions=None if parts is None else [parts[i] for i in live],
+        memo=memo,
     )
     for i, c in zip(live, got, strict=True):
         cands[i] = c

@@ -46,6 +46,7 @@ from tableclear.reachability.grid import GridSpec as GridSpec
 from tableclear.reachability.grid import Region as Region
 from tableclear.reachability.grid import grid_budget_problem as grid_budget_problem
 from tableclear.reachability.grid import grid_problems as grid_problems
+from tableclear.reachability.memo import PoseMemo
 from tableclear.robot._derived import derived
 from tableclear.robot.model import RobotModel
 from tableclear.scene.schema import Table
@@ -111,6 +112,7 @@ def grasp_candidates(
     payloads: list[Payload] | None = None,
     region: Region | None = None,
     regions: Sequence[Region] | None = None,
+    memo: PoseMemo | None = None,
 ) -> list[GraspCandidates]:
     """Candidates of every grasp pose, from the cache where possible, else computed together.
 
@@ -133,17 +135,26 @@ def grasp_candidates(
         Instead of ``region``: one region per grasp pose (each grasp's candidates are those
         of its own region alone, cached as such), evaluated together in one batch over
         their union.
+    memo
+        Outcomes per (grasp, base pose) shared with other grids (:class:`PoseMemo`): the
+        evaluator takes the poses it holds from it and adds the others.
     """
     pl: list[Payload | None] = (
         list(payloads) if payloads is not None else [None] * len(T_world_tcps)
     )
     per: list[Region | None] = list(regions) if regions is not None else [region] * len(pl)
-    settings = {r: _setting_key(robot, grid, table, sweep, r) for r in dict.fromkeys(per)}
-    keys = [_grasp_key(settings[r], T, p) for T, p, r in zip(T_world_tcps, pl, per, strict=True)]
-    out: list[GraspCandidates | None] = []
-    for k in keys:
-        z = cache.load("grasp", k) if cache is not None else None
-        out.append(GraspCandidates.from_arrays(z) if z is not None else None)
+    out: list[GraspCandidates | None] = [None] * len(pl)
+    keys: list[str] = []
+    if cache is not None and cache.enabled:  # no key to hash when nothing is looked up
+        settings = {r: _setting_key(robot, grid, table, sweep, r) for r in dict.fromkeys(per)}
+        keys = [
+            _grasp_key(settings[r], T, p) for T, p, r in zip(T_world_tcps, pl, per, strict=True)
+        ]
+        for i, k in enumerate(keys):
+            z = cache.load("grasp", k)
+            out[i] = GraspCandidates.from_arrays(z) if z is not None else None
+    elif cache is not None:
+        cache.misses += len(pl)
     missing = [i for i, c in enumerate(out) if c is None]
     if missing:
         mine: list[Region] | None = None
@@ -157,10 +168,12 @@ def grasp_candidates(
             [T_world_tcps[i] for i in missing],
             None if payloads is None else [payloads[i] for i in missing],
             mine,
+            memo,
         )
         for i, c in zip(missing, fresh, strict=True):
             out[i] = c
-            if cache is not None:
+            if keys:
+                assert cache is not None
                 cache.store("grasp", keys[i], c.to_arrays())
     return [c for c in out if c is not None]
 
@@ -176,6 +189,7 @@ def grasp_candidates_on_tables(
     payloads: list[Payload] | None = None,
     region: Region | None = None,
     regions: Sequence[Region] | None = None,
+    memo: PoseMemo | None = None,
 ) -> list[GraspCandidates]:
     """:func:`grasp_candidates` of grasp poses on several tables: grasp ``i`` is on
     ``tables[table_of[i]]``, whose block its candidates are checked against (footprint,
@@ -199,6 +213,7 @@ def grasp_candidates_on_tables(
             None if payloads is None else [payloads[i] for i in mine],
             region,
             None if regions is None else [regions[i] for i in mine],
+            memo,
         )
         for i, c in zip(mine, got, strict=True):
             out[i] = c

@@ -13,8 +13,11 @@ import numpy.typing as npt
 
 from tableclear.costs.grasp import GraspTimer, nearest_equivalent
 from tableclear.geometry import FloatArray, IntArray, invert, planar_matrix
+from tableclear.reachability.cache import hash_key
 from tableclear.reachability.collision import CapsuleModel
 from tableclear.reachability.grid import GridSpec, Region
+from tableclear.reachability.memo import PoseMemo, PoseRows
+from tableclear.robot._derived import derived
 from tableclear.robot.kinematics import kinematics_of
 from tableclear.robot.model import RobotModel
 from tableclear.scene.schema import Table
@@ -30,6 +33,9 @@ APPROACH_TOLERANCE = 0.01
 """Largest distance (m) of the TCP from the straight approach line during the joint move."""
 APPROACH_SAMPLES = 3
 """Interior samples of the approach checked for collision and straightness."""
+PREFILTER_BLOCK = 1 << 20
+"""Largest number of (grasp, region pose) pairs the region prefilter tests at once (a few
+tens of MB of temporaries)."""
 
 
 @dataclass(frozen=True)
@@ -153,6 +159,7 @@ class CandidateEvaluator:
         self.grid = grid
         self.region_idx = None if region is None else region.indices(grid)
         self._region_hit: npt.NDArray[np.bool_] | None = None
+        self._region_p01: FloatArray | None = None
         self.kin = kinematics_of(robot)
         self.timer = GraspTimer.of(robot)
         self.caps = CapsuleModel.of(robot)
@@ -230,6 +237,47 @@ class CandidateEvaluator:
         out: IntArray = idx[keep & ~hit]
         return out
 
+    def prefilter_region(
+        self, T_world_tcps: Sequence[FloatArray], allowed: Sequence[npt.NDArray[np.bool_] | None]
+    ) -> list[IntArray]:
+        """:meth:`prefilter` of several grasp poses at once, on the evaluator's region (the
+        same indices, in the same order): the region's shoulder points and footprints are the
+        same for every grasp, so only the distances are per grasp."""
+        assert self.region_idx is not None
+        ri, g = self.region_idx, self.grid
+        if not len(T_world_tcps):
+            return []
+        if self._region_p01 is None:
+            pose = g.pose(ri[:, 0], ri[:, 1], ri[:, 2])
+            c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+            b = self.p01_base
+            self._region_p01 = np.column_stack(
+                [
+                    pose[:, 0] + c * b[0] - s * b[1],
+                    pose[:, 1] + s * b[0] + c * b[1],
+                    np.full(len(pose), b[2]),
+                ]
+            )
+        T = np.stack(T_world_tcps) @ self.T_tcp_flange
+        p05 = T[:, :3, :3] @ self.reach_c + T[:, :3, 3]  # (G, 3)
+        r = self.wrist_reach + self.mount_offset
+        xy = ri[:, :2] * g.lam
+        free = ~self._region_footprint_hit()
+        out: list[IntArray] = []
+        step = max(1, PREFILTER_BLOCK // max(1, len(ri)))  # grasps per block of (G, R) tests
+        for a in range(0, len(p05), step):
+            p = p05[a : a + step]
+            near = np.hypot(xy[None, :, 0] - p[:, None, 0], xy[None, :, 1] - p[:, None, 1]) <= r
+            near &= np.linalg.norm(self._region_p01[None] - p[:, None], axis=-1) <= (
+                self.wrist_reach + 1e-9
+            )
+            near &= free[None]
+            for k, m in enumerate(allowed[a : a + step]):
+                if m is not None:
+                    near[k] &= m
+            out.extend(ri[m] for m in near)
+        return out
+
     def _footprint_hit(self, pose: FloatArray) -> npt.NDArray[np.bool_]:
         """Whether the base footprint at each pose (M, 3) overlaps the table."""
         b, t = self.robot.base, self.table
@@ -257,38 +305,101 @@ class CandidateEvaluator:
         T_world_tcps: list[FloatArray],
         payloads: list[Payload] | None = None,
         regions: Sequence[Region] | None = None,
+        memo: PoseMemo | None = None,
     ) -> list[GraspCandidates]:
         """Candidates of several grasp poses, with one batch IK call per stage; ``payloads``
         (one per grasp pose) make the sweep exact: closed fingers and the carried object;
         ``regions`` (one per grasp pose, each within the evaluator's region) restrict each
-        grasp to its own part of the region, in the same batch."""
+        grasp to its own part of the region, in the same batch; ``memo``: (grasp, pose)
+        outcomes it holds are taken from it instead of evaluated, and the others are added
+        to it (the same candidates either way)."""
         self._payloads = payloads
-        if regions is None:
+        if self.region_idx is None:
+            assert regions is None, "per-grasp regions need a region"
             idx_list = [self.prefilter(T) for T in T_world_tcps]
+        elif regions is None:
+            idx_list = self.prefilter_region(T_world_tcps, [None] * len(T_world_tcps))
         else:
-            assert self.region_idx is not None, "per-grasp regions need a region"
             ri = self.region_idx
             poses = self.grid.pose(ri[:, 0], ri[:, 1], ri[:, 2])
             masks: dict[Region, npt.NDArray[np.bool_]] = {}
-            idx_list = []
-            for T, part in zip(T_world_tcps, regions, strict=True):
+            for part in regions:
                 if part not in masks:
                     masks[part] = part.contains(poses)
-                idx_list.append(self.prefilter(T, masks[part]))
+            idx_list = self.prefilter_region(T_world_tcps, [masks[p] for p in regions])
         owner = np.concatenate(
             [np.full(len(ix), i, dtype=np.int64) for i, ix in enumerate(idx_list)]
         )
         idx = np.concatenate(idx_list) if idx_list else np.zeros((0, 3), dtype=np.int64)
+        if memo is None:
+            rows = self._evaluate_rows(idx, owner, T_world_tcps)
+        else:
+            ids = [
+                memo.grasp_id(self._memo_setting(), T, None if payloads is None else payloads[i])
+                for i, T in enumerate(T_world_tcps)
+            ]
+            keys = memo.pose_keys(self.grid.pose(idx[:, 0], idx[:, 1], idx[:, 2]))
+            hit, held = memo.lookup(ids, owner, keys)
+            miss = np.flatnonzero(~hit)
+            fresh = self._evaluate_rows(idx[miss], owner[miss], T_world_tcps)
+            memo.store(ids, owner[miss], [keys[i] for i in miss], fresh)
+            rows = PoseRows.empty(len(idx), self.kin.dof)
+            rows.put(miss, fresh)
+            if held is not None:
+                rows.put(np.flatnonzero(hit), held)
+        out = []
+        for i in range(len(T_world_tcps)):
+            m = owner == i
+            k = m & rows.kept
+            out.append(
+                GraspCandidates(
+                    index=idx[k],
+                    q_pre=rows.q_pre[k],
+                    q_grasp=rows.q_grasp[k],
+                    q_lift=rows.q_lift[k],
+                    branch=rows.branch[k],
+                    tray=rows.tray[k],
+                    time=rows.time[k],
+                    manipulability=rows.manipulability[k],
+                    n_reach=int(rows.reach[m].sum()),
+                    n_kinematic=int(rows.kinematic[m].sum()),
+                )
+            )
+        return out
+
+    def _memo_setting(self) -> tuple[object, ...]:
+        """What every outcome of this evaluator depends on besides the grasp and the pose
+        (the :class:`PoseMemo` key's first part)."""
+        fp = derived(self.robot, "fingerprint-digest", lambda: hash_key(self.robot.fingerprint()))
+        t = self.table
+        return (
+            fp,
+            tuple(t.pose),
+            tuple(t.size),
+            self.sweeper is not None,
+            MAX_JOINT_STEP,
+            APPROACH_TOLERANCE,
+            APPROACH_SAMPLES,
+        )
+
+    def _evaluate_rows(
+        self, idx: IntArray, owner: IntArray, T_world_tcps: list[FloatArray]
+    ) -> PoseRows:
+        """The outcome of grasp ``T_world_tcps[owner[i]]`` at grid pose ``idx[i]``, for every
+        row: IK, branches, smoothness, pick times, then the branches in order of pick time
+        until one clears every check."""
+        n_all = len(idx)
         T_world_tcp = np.stack(T_world_tcps)[owner] if len(owner) else np.zeros((0, 4, 4))
         pose = self.grid.pose(idx[:, 0], idx[:, 1], idx[:, 2])
         T_world_arm = planar_matrix(pose[:, 0], pose[:, 1], pose[:, 2]) @ self.T_base_arm
         T_arm_world = invert(T_world_arm)
 
+        out = PoseRows.empty(n_all, self.kin.dof)
         sol = self.kin.ik(T_arm_world @ T_world_tcp @ self.T_tcp_flange)
         reach = sol.valid.any(axis=1)
-        n_reach = np.bincount(owner[reach], minlength=len(T_world_tcps))
+        out.reach[:] = reach
         r = np.flatnonzero(reach)
-        idx, owner, T_world_tcp, T_arm_world = idx[r], owner[r], T_world_tcp[r], T_arm_world[r]
+        T_world_tcp, T_arm_world = T_world_tcp[r], T_arm_world[r]
         n = len(r)
         pr, ps, qp, qg, ql = self._branches(sol.q[r], sol.valid[r], T_arm_world, T_world_tcp)
 
@@ -300,7 +411,7 @@ class CandidateEvaluator:
             np.abs(ql2 - qg2).max(-1) < MAX_JOINT_STEP
         )
         pr, ps, qp2, qg2, ql2 = pr[smooth], ps[smooth], qp2[smooth], qg2[smooth], ql2[smooth]
-        n_kin = np.bincount(owner[np.unique(pr)], minlength=len(T_world_tcps))
+        out.kinematic[r[np.unique(pr)]] = True
         ptime, ptray = self.timer.chain(qp2, qg2, ql2)
 
         # Try branches in order of pick time; a row keeps the first one that is collision-free.
@@ -311,6 +422,7 @@ class CandidateEvaluator:
         first = np.flatnonzero(np.r_[True, pr[1:] != pr[:-1]]) if len(pr) else np.zeros(0, int)
         last = np.r_[first[1:], len(pr)]
         cursor = first.copy()
+        grasp_of = owner[r]
         while len(cursor):
             rows = pr[cursor]
             free = self._clear(
@@ -319,7 +431,12 @@ class CandidateEvaluator:
             if self.sweeper is not None and free.any():
                 sel = cursor[free]
                 free[free] = self._swept_clear(
-                    qp2[sel], qg2[sel], ql2[sel], ptray[sel], T_arm_world[pr[sel]], owner[pr[sel]]
+                    qp2[sel],
+                    qg2[sel],
+                    ql2[sel],
+                    ptray[sel],
+                    T_arm_world[pr[sel]],
+                    grasp_of[pr[sel]],
                 )
             chosen[rows[free]] = cursor[free]
             nxt = cursor[~free] + 1
@@ -328,25 +445,13 @@ class CandidateEvaluator:
 
         keep = np.flatnonzero(chosen >= 0)
         c = chosen[keep]
-        q_grasp = qg2[c]
-        manip = self.kin.manipulability(q_grasp, self.T_flange_tcp)
-        out = []
-        for i in range(len(T_world_tcps)):
-            m = owner[keep] == i
-            out.append(
-                GraspCandidates(
-                    index=idx[keep][m],
-                    q_pre=qp2[c][m],
-                    q_grasp=q_grasp[m],
-                    q_lift=ql2[c][m],
-                    branch=ps[c][m].astype(np.int64),
-                    tray=ptray[c][m].astype(np.int64),
-                    time=ptime[c][m],
-                    manipulability=manip[m],
-                    n_reach=int(n_reach[i]),
-                    n_kinematic=int(n_kin[i]),
-                )
-            )
+        at = r[keep]
+        out.kept[at] = True
+        out.q_pre[at], out.q_grasp[at], out.q_lift[at] = qp2[c], qg2[c], ql2[c]
+        out.branch[at] = ps[c].astype(np.int64)
+        out.tray[at] = ptray[c].astype(np.int64)
+        out.time[at] = ptime[c]
+        out.manipulability[at] = self.kin.manipulability(qg2[c], self.T_flange_tcp)
         return out
 
     def _branches(
