@@ -94,10 +94,11 @@ def main() -> None:
     via = [] if args.direct else usable_via(ladder, fine, COARSE)
     polish = polish_level(fine) if args.polish else None
     steps, grid = [], COARSE
-    for v in (*via, Level(*fine, args.half_xy, args.half_yaw)):
+    for v in (*via, Level(*fine, args.half_xy, args.half_yaw, fixed=True, near=True)):
         hx, hy = v.halves(grid)
-        fixed = " (objects fixed)" if v.fixed or v.lam == fine[0] else ""
-        steps.append(f"λ = {v.lam:g} m φ = {v.phi_deg:g}° within ±{hx:g} m, ±{hy:g}°{fixed}")
+        kept = [w for w, on in (("objects fixed", v.fixed), ("centre's grasps", v.near)) if on]
+        note = f" ({', '.join(kept)})" if kept else ""
+        steps.append(f"λ = {v.lam:g} m φ = {v.phi_deg:g}° within ±{hx:g} m, ±{hy:g}°{note}")
         grid = (v.lam, v.phi_deg)
     if polish is not None:
         steps.append(

@@ -36,6 +36,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from tableclear.costs.collisions import DEFAULT_MARGIN
 from tableclear.costs.problem import compute_costs, to_problem
 from tableclear.errors import UserInputError
@@ -68,6 +70,11 @@ class Level:
     fixed: bool = False
     """Each box only for the objects the best plan grasps from its centre (their grasps
     may change, the objects may not), instead of for every object in reach."""
+    near: bool = False
+    """Each box only for the grasps its centre's stage kept there: an object with actions at
+    the centre is evaluated in the box with those actions' grasps alone (the fastest clear
+    grasp and any faster blocked one); the others with all of theirs. A small box moves the
+    pick times little, so a grasp dominated at its centre is rarely undominated in it."""
 
     def halves(self, prev: tuple[float, float]) -> tuple[float, float]:
         """The half-widths (m, degrees) after a stage on the grid ``prev`` (λ m, φ degrees)."""
@@ -87,8 +94,8 @@ POLISH = polish_level(DEFAULT_FINE)
 fixed."""
 DEFAULT_VIA: tuple[Level, ...] = (
     Level(0.1, 45.0, 0.2, 90.0),
-    Level(0.05, 11.25),
-    Level(0.025, 5.625),
+    Level(0.05, 11.25, near=True),
+    Level(0.025, 5.625, near=True),
 )
 """The default ladder between coarse and fine (see the module docstring)."""
 _TOL = 1e-9
@@ -151,8 +158,37 @@ def on_grid(poses: Any, lam: float, phi_deg: float) -> bool:
 
 def plan_region(sp: ScenePlan, half_xy: float, half_yaw_deg: float) -> Region:
     """The boxes (half-widths m, degrees) around the distinct base poses of a plan's grasps."""
-    centres = list(dict.fromkeys(s.base for s in sp.steps))
-    return Region.around(centres, half_xy, math.radians(half_yaw_deg))
+    return plan_boxes(sp, half_xy, half_yaw_deg)
+
+
+def plan_boxes(
+    sp: ScenePlan, half_xy: float, half_yaw_deg: float, fixed: bool = False, near: bool = False
+) -> Region:
+    """Boxes (half-widths m, degrees) around the distinct base poses of a plan's grasps:
+    ``fixed``, each only for the scene objects the plan grasps from its centre
+    (:attr:`Level.fixed`); ``near``, each only for the grasps of the plan's stage's actions
+    at its centre, for the objects that have one there (:attr:`Level.near`)."""
+    c, seq = sp.costs, sp.plan.sequence
+    bases = list(dict.fromkeys(s.base for s in seq))
+    hx, hy = float(half_xy), math.radians(half_yaw_deg)
+    boxes = tuple(
+        (float(c.bases[b][0]), float(c.bases[b][1]), float(c.bases[b][2]), hx, hy) for b in bases
+    )
+    objects = (
+        tuple(tuple(sorted({c.object_rows[s.object] for s in seq if s.base == b})) for b in bases)
+        if fixed
+        else tuple(() for _ in bases)
+    )
+    if not near:
+        return Region(boxes, objects if fixed else None)
+    rows = np.asarray(c.object_rows, dtype=np.int64)[c.action_object]
+    grasps = tuple(
+        tuple(
+            sorted({(int(rows[a]), c.action_grasp[a]) for a in np.flatnonzero(c.action_base == b)})
+        )
+        for b in bases
+    )
+    return Region(boxes, objects, grasps)
 
 
 def usable_via(
@@ -259,6 +295,7 @@ def refine_plan(
     via: Sequence[Level] = DEFAULT_VIA,
     polish: Level | None = None,
     fixed_fine: bool = True,
+    near_fine: bool = True,
     method: str = DEFAULT_METHOD,
     robot: RobotModel | None = None,
     library: ObjectLibrary | None = None,
@@ -298,6 +335,10 @@ def refine_plan(
         (:attr:`Level.fixed`; the default: the levels before it already chose which
         objects go together, so it tests fewer picks for the same saving); False: every
         object in reach.
+    near_fine
+        The fine stage's boxes hold, for each object with actions at their centres in the
+        last level, only those actions' grasps (:attr:`Level.near`; the default); False:
+        every grasp.
     method, robot, library, time_limit, cache, object_collisions, margin, seed, threads, progress
         As in :func:`~tableclear.pipeline.plan_scene`, for every stage (``time_limit``: for
         each solve).
@@ -382,12 +423,9 @@ def refine_plan(
 
     def region_for(level: Level, prev_grid: tuple[float, float]) -> Region:
         hx, hy = level.halves(prev_grid)
-        if level.fixed:
-            boxes = polish_region(best, Level(level.lam, level.phi_deg, hx, hy))
-            return boxes | earlier_poses(plans, level.lam, level.phi_deg)
-        region = plan_region(best, hx, hy)
-        if last is not best:
-            region = region | plan_region(last, hx, hy)
+        region = plan_boxes(best, hx, hy, level.fixed, level.near)
+        if last is not best and not level.fixed:
+            region = region | plan_boxes(last, hx, hy, near=level.near)
         return region | earlier_poses(plans, level.lam, level.phi_deg)
 
     def advance(new: ScenePlan) -> None:
@@ -405,7 +443,7 @@ def refine_plan(
         grid = (v.lam, v.phi_deg)
     t2 = time.perf_counter()
     via_costs = sum(v.costs.seconds.get("total", 0.0) for v in vias)
-    region = region_for(Level(fine[0], fine[1], half_xy, half_yaw_deg, fixed_fine), grid)
+    region = region_for(Level(fine[0], fine[1], half_xy, half_yaw_deg, fixed_fine, near_fine), grid)
     t_costs = time.perf_counter()
     out = stage(fine[0], fine[1], region, rob)
     t3 = time.perf_counter()
@@ -458,13 +496,6 @@ def earlier_poses(plans: Sequence[ScenePlan], lam: float, phi_deg: float) -> Reg
 
 def polish_region(sp: ScenePlan, polish: Level) -> Region:
     """Boxes (``polish`` half-widths) around a plan's base poses, each for the scene objects
-    the plan grasps from that pose only."""
-    objs: dict[tuple[float, float, float], list[int]] = {}
-    for s in sp.plan.sequence:
-        pose = tuple(float(v) for v in sp.costs.bases[s.base])
-        objs.setdefault((pose[0], pose[1], pose[2]), []).append(sp.costs.object_rows[s.object])
+    the plan grasps from that pose only (with ``polish.near``, also :attr:`Level.near`)."""
     hx, hy = polish.halves((polish.lam, polish.phi_deg))
-    return Region(
-        tuple((*c, float(hx), math.radians(hy)) for c in objs),
-        tuple(tuple(sorted(set(o))) for o in objs.values()),
-    )
+    return plan_boxes(sp, hx, hy, fixed=True, near=polish.near)

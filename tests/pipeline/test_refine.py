@@ -4,6 +4,7 @@ equal to the optimum of the plain pipeline's fine problem restricted to the same
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ from tableclear.costs.stages import navigation_stage
 from tableclear.errors import UserInputError
 from tableclear.experiments.paper import scene_seed
 from tableclear.planning import Action, Problem, solve
+from tableclear.reachability.cache import NpzCache
 from tableclear.reachability.candidates import GridSpec, Region
 from tableclear.refine import (
     DEFAULT_FINE,
@@ -29,6 +31,7 @@ from tableclear.refine import (
     refine_problems,
     usable_via,
 )
+from tableclear.scene.library import ObjectLibrary, default_library
 
 # A "fine" grid light enough for the oracles (the whole grid's problem, about 1000 base poses,
 # is min-plus closed like the refined problem, so that closure cannot favour either).
@@ -220,3 +223,92 @@ def test_levels_take_the_previous_cell_unless_told() -> None:
         assert not refine_problems(fine, (p.lam, p.phi_deg))
     with pytest.raises(UserInputError, match="half_xy"):
         refine_plan(random_scene(0, 2), via=[Level(0.05, 11.25, -1.0)])
+
+
+def test_region_grasps_restrict_a_box_as_a_library_without_the_other_grasps() -> None:
+    """A box limited to some grasps of some objects (``Region.grasps``, the ladder's ``near``
+    levels) gives the costs of the same box, unrestricted, for a library whose classes lack
+    the other grasps (each restricted object its own class)."""
+    scene = random_scene(scene_seed(0, 1), 5)
+    cold = NpzCache(enabled=False)
+    coarse = compute_costs(scene, lam=0.25, phi_deg=45, cache=cold)
+    rows = np.asarray(coarse.object_rows)[coarse.action_object]
+    # The base pose with actions of the most objects, and the grasps of its actions.
+    b = max(range(len(coarse.bases)), key=lambda k: len(set(rows[coarse.action_base == k])))
+    allowed = tuple(
+        sorted(
+            {
+                (int(rows[a]), coarse.action_grasp[a])
+                for a in np.flatnonzero(coarse.action_base == b)
+            }
+        )
+    )
+    assert len({n for n, _ in allowed}) >= 2
+    box = (*(float(v) for v in coarse.bases[b]), 0.05, math.radians(22.5))
+    got = compute_costs(
+        scene, lam=0.05, phi_deg=11.25, region=Region((box,), ((),), (allowed,)), cache=cold
+    )
+    lib = default_library()
+    classes = dict(lib.classes)
+    objects = list(scene.objects)
+    for n in sorted({n for n, _ in allowed}):
+        cls = lib[objects[n].class_name]
+        mine = {g for m, g in allowed if m == n}
+        name = f"{cls.name}-only-{n}"
+        classes[name] = replace(
+            cls, name=name, grasps=tuple(g for g in cls.grasps if g.name in mine)
+        )
+        objects[n] = objects[n].model_copy(update={"class_name": name})
+    fewer = ObjectLibrary(classes, lib.gripper_stroke)
+    want = compute_costs(
+        scene.model_copy(update={"objects": objects}),
+        library=fewer,
+        lam=0.05,
+        phi_deg=11.25,
+        region=Region((box,)),
+        cache=cold,
+    )
+    np.testing.assert_allclose(got.bases, want.bases, atol=1e-12)
+    assert got.action_grasp == want.action_grasp
+    np.testing.assert_array_equal(got.action_object, want.action_object)
+    np.testing.assert_array_equal(got.action_base, want.action_base)
+    np.testing.assert_allclose(got.action_time, want.action_time, atol=1e-12)
+    assert got.action_blockers == want.action_blockers
+    # The restriction bites: without it the box has actions with the other grasps.
+    free = compute_costs(scene, lam=0.05, phi_deg=11.25, region=Region((box,)), cache=cold)
+    free_rows = np.asarray(free.object_rows)[free.action_object]
+    listed = {n for n, _ in allowed}
+    assert any(
+        int(n) in listed and (int(n), g) not in allowed
+        for n, g in zip(free_rows, free.action_grasp, strict=True)
+    )
+
+
+def test_region_grasps_per_box_and_their_union() -> None:
+    a = Region(((0.0, 0.0, 0.0, 0.1, 0.0),), ((),), (((1, "top"), (2, "side")),))
+    b = Region.around([(1.0, 0.0, 0.0)], 0.0, 0.0)
+    both = a | b
+    assert both.per_box == "grasps" and both.grasp_sets == [((1, "top"), (2, "side")), ()]
+    assert both.for_grasp(1, "top").boxes == both.boxes
+    assert both.for_grasp(1, "side").boxes == b.boxes  # object 1 limited to "top" in box a
+    assert both.for_grasp(0, "side").boxes == both.boxes  # object 0 not listed: every grasp
+    assert both.for_object(1).boxes == both.boxes
+    with pytest.raises(ValueError, match="one entry per box"):
+        Region(a.boxes, None, ())
+    with pytest.raises(ValueError, match="per-box grasps"):
+        both.key()
+
+
+def test_near_levels_keep_the_earlier_plans_and_only_their_centres_grasps() -> None:
+    """With the default ladder (levels 2, 3 and the fine stage ``near``), every action of the
+    fine problem is at an earlier plan's pose, or has a grasp that the last level kept at the
+    centre of a box holding it."""
+    scene = random_scene(scene_seed(0, 2), 5)
+    rp = refine_plan(scene, method="dp", cache=NpzCache(enabled=False))
+    assert rp.region is not None and rp.region.per_box == "grasps"
+    check_plan(rp.problem, rp.plan)
+    c = rp.costs
+    rows = np.asarray(c.object_rows)[c.action_object]
+    for a in range(len(c.action_time)):
+        pose = c.bases[c.action_base[a]][None]
+        assert rp.region.for_grasp(int(rows[a]), c.action_grasp[a]).contains(pose)[0]

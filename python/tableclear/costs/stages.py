@@ -147,11 +147,11 @@ def reachability_stage(
             T_world_tcps.append(T_world_object @ g.T_object_tcp)
             payloads.append(grasp_payload(cls, g.T_object_tcp, robot, library.gripper_stroke))
             on.append(int(table_of[n]))
-    # Per-box objects: each object's grasps are evaluated in its own part of the region,
-    # all in one batch per table.
+    # Per-box objects or grasps: each grasp is evaluated in its own part of the region, all in
+    # one batch per table.
     parts: list[Region] | None = (
-        [region.for_object(n) for n, _ in owners]
-        if region is not None and region.objects is not None
+        [region.for_grasp(n, g) for n, g in owners]
+        if region is not None and region.per_box is not None
         else None
     )
     cands: list[GraspCandidates] = [GraspCandidates.empty() for _ in owners]

@@ -139,15 +139,20 @@ class Region:
 
     ``objects`` (None: every box holds candidates of every object) gives, per box, the scene
     object rows whose grasps are evaluated in it (``()``: all of them), e.g. to move a base
-    pose with the objects grasped from it fixed.
+    pose with the objects grasped from it fixed. ``grasps`` (None: every grasp) gives, per
+    box, ``(object row, grasp name)`` pairs: the objects named there are evaluated in it with
+    those grasps only, the others with all of theirs (``()``: no restriction).
     """
 
     boxes: tuple[tuple[float, float, float, float, float], ...]
     objects: tuple[tuple[int, ...], ...] | None = None
+    grasps: tuple[tuple[tuple[int, str], ...], ...] | None = None
 
     def __post_init__(self) -> None:
         if self.objects is not None and len(self.objects) != len(self.boxes):
             raise ValueError("Region.objects needs one entry per box")
+        if self.grasps is not None and len(self.grasps) != len(self.boxes):
+            raise ValueError("Region.grasps needs one entry per box")
         for b in self.boxes:
             if len(b) != 5 or not all(math.isfinite(v) for v in b):
                 raise UserInputError(f"region box must be 5 finite numbers, got {b!r}")
@@ -165,27 +170,55 @@ class Region:
         )
 
     def __or__(self, other: Region) -> Region:
-        if self.objects is None and other.objects is None:
+        if self.per_box is None and other.per_box is None:
             return Region(tuple(dict.fromkeys((*self.boxes, *other.boxes))))
-        pairs = [
-            *zip(self.boxes, self.object_sets, strict=True),
-            *zip(other.boxes, other.object_sets, strict=True),
-        ]
-        uniq = list(dict.fromkeys(pairs))
-        return Region(tuple(b for b, _ in uniq), tuple(o for _, o in uniq))
+        uniq = list(
+            dict.fromkeys(
+                (
+                    *zip(self.boxes, self.object_sets, self.grasp_sets, strict=True),
+                    *zip(other.boxes, other.object_sets, other.grasp_sets, strict=True),
+                )
+            )
+        )
+        grasps = (
+            None if self.grasps is None and other.grasps is None else tuple(g for *_, g in uniq)
+        )
+        return Region(tuple(b for b, _, _ in uniq), tuple(o for _, o, _ in uniq), grasps)
+
+    @property
+    def per_box(self) -> str | None:
+        """Which per-box restriction the region has (``"objects"``, ``"grasps"``), if any."""
+        if self.grasps is not None:
+            return "grasps"
+        return "objects" if self.objects is not None else None
 
     @property
     def object_sets(self) -> list[tuple[int, ...]]:
         """Per box, the object rows it is for (``()``: all)."""
         return list(self.objects) if self.objects is not None else [()] * len(self.boxes)
 
+    @property
+    def grasp_sets(self) -> list[tuple[tuple[int, str], ...]]:
+        """Per box, the (object row, grasp name) pairs its named objects are limited to."""
+        return list(self.grasps) if self.grasps is not None else [()] * len(self.boxes)
+
     def for_object(self, n: int) -> Region:
-        """The boxes that hold candidates of scene object ``n``, as a region for all."""
+        """The boxes that hold candidates of scene object ``n`` (with any of its grasps), as
+        a region for all."""
         if self.objects is None:
-            return self
+            return Region(self.boxes)
         return Region(
             tuple(b for b, o in zip(self.boxes, self.objects, strict=True) if not o or n in o)
         )
+
+    def for_grasp(self, n: int, grasp: str) -> Region:
+        """The boxes that hold candidates of scene object ``n`` with grasp ``grasp``, as a
+        region for all."""
+        out = []
+        for b, o, g in zip(self.boxes, self.object_sets, self.grasp_sets, strict=True):
+            if (not o or n in o) and ((n, grasp) in g or all(m != n for m, _ in g)):
+                out.append(b)
+        return Region(tuple(out))
 
     @property
     def centres(self) -> list[tuple[float, float, float]]:
@@ -227,6 +260,8 @@ class Region:
 
     def key(self) -> list[list[float]]:
         """The region as plain numbers (for cache keys)."""
-        if self.objects is not None:
-            raise ValueError("a region with per-box objects has no single cache key: split it")
+        if self.per_box is not None:
+            raise ValueError(
+                f"a region with per-box {self.per_box} has no single cache key: split it"
+            )
         return [[round(float(v), 9) for v in b] for b in self.boxes]
