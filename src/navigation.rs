@@ -371,6 +371,7 @@ fn fill_group(
     let s = a0.to_state.len();
     let mut turn = vec![f64::INFINITY; v];
     let mut via = vec![f64::INFINITY; v];
+    let mut tail = Vec::new();
     for gw in cols.bounds.windows(2) {
         let (lo, hi) = (gw[0], gw[1]);
         let first = cols.perm[lo];
@@ -398,6 +399,15 @@ fn fill_group(
                 f64::INFINITY
             };
         }
+        // The turn onto each column's yaw after the straight leg: the same for every member.
+        tail.clear();
+        tail.extend((lo..hi).map(|c| {
+            if visible {
+                lim.turn(h, cols.yaw[c])
+            } else {
+                f64::INFINITY
+            }
+        }));
         for (i, row) in members.iter_mut() {
             let a = &tables[*i];
             let head = if visible {
@@ -408,17 +418,21 @@ fn fill_group(
             for ((x, t), dep) in via.iter_mut().zip(&turn).zip(&a.depart) {
                 *x = dep + t;
             }
-            for c in lo..hi {
-                let mut best = if visible {
-                    head + lim.turn(h, cols.yaw[c])
-                } else {
-                    f64::INFINITY
-                };
+            for (c, end) in (lo..hi).zip(&tail) {
+                let mut best = head + end;
+                // Times are finite or +inf, never NaN: a plain comparison is the minimum
+                // (cheaper than f64::min, which must handle NaN).
                 for (x, y) in via.iter().zip(&cols.arrive[c * v..(c + 1) * v]) {
-                    best = best.min(x + y);
+                    let t = x + y;
+                    if t < best {
+                        best = t;
+                    }
                 }
                 for (x, y) in a.to_state.iter().zip(&cols.from_state[c * s..(c + 1) * s]) {
-                    best = best.min(x + y);
+                    let t = x + y;
+                    if t < best {
+                        best = t;
+                    }
                 }
                 row[cols.perm[c]] = best;
             }
