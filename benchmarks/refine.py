@@ -1,7 +1,7 @@
 """Coarse-to-fine planning (``--refine``) against the coarse and the full fine grid.
 
 Run ``python benchmarks/refine.py`` (``--scenes``, ``--objects``, ``--seed``, ``--fine-phi``,
-``--half-xy``, ``--half-yaw``). On the scenes of ``bench paper`` (25 scenes of 5 objects,
+``--half-xy``, ``--half-yaw``, ``--near``, ``--fixed``). On the scenes of ``bench paper`` (25 scenes of 5 objects,
 seed 0 by default), in the same run and with the reachability cache off for all three (cold
 costs, as ``bench paper`` and ``bench ablation``), each scene is planned (costs + DP):
 
@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from dataclasses import replace
 from typing import Any
 
 from _machine import machine
@@ -58,6 +59,16 @@ def one_pose_stage(fine: tuple[float, float], runs: int = 9) -> float:
     return float(statistics.median(times))
 
 
+def _stages(text: str | None, ap: argparse.ArgumentParser) -> set[str] | None:
+    """The stages a ``--near``/``--fixed`` list names (None: the defaults)."""
+    if text is None:
+        return None
+    names = {t.strip() for t in text.split(",") if t.strip()} - {"none"}
+    if bad := names - {"1", "2", "3", "fine"}:
+        ap.error(f"unknown stages {sorted(bad)}: use 1, 2, 3, fine or none")
+    return names
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--scenes", type=int, default=25)
@@ -76,6 +87,18 @@ def main() -> None:
     ap.add_argument(
         "--l1-half-yaw", type=float, default=None, help="the first level's box, deg (default ±90)"
     )
+    ap.add_argument(
+        "--near",
+        default=None,
+        help="the stages whose boxes take their centre's grasps only (Level.near): a comma "
+        "list of 1, 2, 3 and fine, or none (default: the ladder's, 2,3,fine)",
+    )
+    ap.add_argument(
+        "--fixed",
+        default=None,
+        help="the stages whose boxes hold only the objects grasped there (Level.fixed): as "
+        "--near (default: fine)",
+    )
     ap.add_argument("--polish", action="store_true", help="with the pose polish (polish_level)")
     args = ap.parse_args()
     fine = (
@@ -91,10 +114,21 @@ def main() -> None:
             l1.half_xy if args.l1_half_xy is None else args.l1_half_xy,
             l1.half_yaw_deg if args.l1_half_yaw is None else args.l1_half_yaw,
         )
+    near, fixed = _stages(args.near, ap), _stages(args.fixed, ap)
+    ladder = [
+        replace(
+            v,
+            near=v.near if near is None else str(j + 1) in near,
+            fixed=v.fixed if fixed is None else str(j + 1) in fixed,
+        )
+        for j, v in enumerate(ladder)
+    ]
+    near_fine = True if near is None else "fine" in near
+    fixed_fine = True if fixed is None else "fine" in fixed
     via = [] if args.direct else usable_via(ladder, fine, COARSE)
     polish = polish_level(fine) if args.polish else None
     steps, grid = [], COARSE
-    for v in (*via, Level(*fine, args.half_xy, args.half_yaw, fixed=True, near=True)):
+    for v in (*via, Level(*fine, args.half_xy, args.half_yaw, fixed_fine, near_fine)):
         hx, hy = v.halves(grid)
         kept = [w for w, on in (("objects fixed", v.fixed), ("centre's grasps", v.near)) if on]
         note = f" ({', '.join(kept)})" if kept else ""
@@ -137,6 +171,8 @@ def main() -> None:
                 half_yaw_deg=args.half_yaw,
                 via=via,
                 polish=polish,
+                fixed_fine=fixed_fine,
+                near_fine=near_fine,
                 method="dp",
                 cache=cold,
             )
