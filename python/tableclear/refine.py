@@ -407,15 +407,8 @@ def refine_plan(
     rob = sp.costs.robot
 
     if not sp.steps:  # nothing to plan: the coarse stage is the answer
-        seconds.update(
-            via_costs=0.0,
-            via_solve=0.0,
-            via=0.0,
-            fine_costs=0.0,
-            fine_solve=0.0,
-            fine=0.0,
-            total=t1 - t0,
-        )
+        later = ("via_costs", "via_solve", "via", "fine_costs", "fine_solve", "fine")
+        seconds.update(dict.fromkeys(later, 0.0), total=t1 - t0)
         return RefinedPlan(sp.scene, sp.costs, sp.problem, sp.plan, sp, [], None, fine, seconds)
     # Each level samples boxes around the best plan so far (and the last level's plan when
     # that differs), plus every earlier plan's own poses that are poses of its grid.

@@ -32,6 +32,7 @@ from tableclear.refine import (
     usable_via,
 )
 from tableclear.scene.library import ObjectLibrary, default_library
+from tableclear.scene.schema import RobotStart, Room, Scene, SceneObject, Table
 
 # A "fine" grid light enough for the oracles (the whole grid's problem, about 1000 base poses,
 # is min-plus closed like the refined problem, so that closure cannot favour either).
@@ -312,3 +313,22 @@ def test_near_levels_keep_the_earlier_plans_and_only_their_centres_grasps() -> N
     for a in range(len(c.action_time)):
         pose = c.bases[c.action_base[a]][None]
         assert rp.region.for_grasp(int(rows[a]), c.action_grasp[a]).contains(pose)[0]
+
+
+def test_nothing_reachable_returns_the_coarse_stage() -> None:
+    """A mug in the middle of a 3 m x 2 m table: nothing to plan, no finer stage is run."""
+    mug = SceneObject.model_validate(
+        {"id": "far", "class": "025_mug", "position": (0, 0, 0.75), "orientation": (0, 0, 0, 1)}
+    )
+    scene = Scene.from_v1(
+        Table(pose=(0.0, 0.0, 0.0), size=(3.0, 2.0, 0.75)),
+        [mug],
+        RobotStart(start=(1.7, 1.2, 0.0)),
+        Room(bounds=[(-3.5, -3.0), (3.5, -3.0), (3.5, 3.0), (-3.5, 3.0)]),
+    )
+    rp = refine_plan(scene, method="dp", cache=NpzCache(enabled=False))
+    assert rp.coarse is not None and rp.plan is rp.coarse.plan and not rp.plan.sequence
+    assert rp.via == [] and rp.region is None and not rp.costs.objects[0].reachable
+    assert rp.seconds["fine"] == rp.seconds["via"] == 0.0
+    assert rp.seconds["total"] == rp.seconds["coarse"]
+    assert rp.to_json()["refine"]["region_boxes"] == 0

@@ -83,9 +83,6 @@ class PoseRows:
     def concat(cls, parts: Sequence[PoseRows]) -> PoseRows:
         return cls(*(np.concatenate([getattr(p, f) for p in parts]) for f in _FIELDS))
 
-    def __len__(self) -> int:
-        return len(self.reach)
-
 
 _FIELDS = (
     "reach",
