@@ -15,11 +15,16 @@ import json
 import os
 import zipfile
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
 from tableclear._io import atomic_write_bytes
+from tableclear.robot._derived import derived
+
+if TYPE_CHECKING:
+    from tableclear.robot.model import RobotModel
 
 CACHE_ENV = "TABLECLEAR_CACHE_DIR"
 
@@ -34,6 +39,12 @@ def hash_key(payload: object) -> str:
     """A stable hex key of JSON-serialisable ``payload``."""
     text = json.dumps(payload, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def robot_digest(robot: RobotModel) -> str:
+    """:func:`hash_key` of the robot's fingerprint, computed once per robot model (the
+    reachability cache's and the pose memo's keys)."""
+    return derived(robot, "fingerprint-digest", lambda: hash_key(robot.fingerprint()))
 
 
 class NpzCache:

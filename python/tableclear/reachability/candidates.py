@@ -31,7 +31,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from tableclear.geometry import FloatArray
-from tableclear.reachability.cache import NpzCache, hash_key
+from tableclear.reachability.cache import NpzCache, hash_key, robot_digest
 
 # The evaluator and its result live in evaluator.py; importable from here as before.
 from tableclear.reachability.evaluator import APPROACH_SAMPLES as APPROACH_SAMPLES
@@ -47,7 +47,6 @@ from tableclear.reachability.grid import Region as Region
 from tableclear.reachability.grid import grid_budget_problem as grid_budget_problem
 from tableclear.reachability.grid import grid_problems as grid_problems
 from tableclear.reachability.memo import PoseMemo
-from tableclear.robot._derived import derived
 from tableclear.robot.model import RobotModel
 from tableclear.scene.schema import Table
 
@@ -82,7 +81,7 @@ def _setting_key(
         {
             **extra,
             "v": CACHE_VERSION,
-            "robot": derived(robot, "fingerprint-digest", lambda: hash_key(robot.fingerprint())),
+            "robot": robot_digest(robot),
             "lam": round(grid.lam, 12),
             "phi": round(grid.phi, 12),
             "table": [list(table.pose), list(table.size)],

@@ -14,12 +14,11 @@ import numpy.typing as npt
 
 from tableclear.costs.grasp import GraspTimer, nearest_equivalent
 from tableclear.geometry import FloatArray, IntArray, invert, planar_matrix
-from tableclear.reachability.cache import hash_key
+from tableclear.reachability.cache import robot_digest
 from tableclear.reachability.collision import CapsuleModel
 from tableclear.reachability.grid import GridSpec, Region
 from tableclear.reachability.memo import PoseMemo, PoseRows
 from tableclear.reachability.prefilter import GridPrefilter
-from tableclear.robot._derived import derived
 from tableclear.robot.kinematics import kinematics_of
 from tableclear.robot.model import RobotModel
 from tableclear.scene.schema import Table
@@ -204,8 +203,9 @@ class CandidateEvaluator:
         if memo is None:
             rows = self._evaluate_rows(idx, owner, T_world_tcps)
         else:
+            setting = self._memo_setting()
             ids = [
-                memo.grasp_id(self._memo_setting(), T, None if payloads is None else payloads[i])
+                memo.grasp_id(setting, T, None if payloads is None else payloads[i])
                 for i, T in enumerate(T_world_tcps)
             ]
             keys = memo.pose_keys(self.grid.pose(idx[:, 0], idx[:, 1], idx[:, 2]))
@@ -240,10 +240,9 @@ class CandidateEvaluator:
     def _memo_setting(self) -> tuple[object, ...]:
         """What every outcome of this evaluator depends on besides the grasp and the pose
         (the :class:`PoseMemo` key's first part)."""
-        fp = derived(self.robot, "fingerprint-digest", lambda: hash_key(self.robot.fingerprint()))
         t = self.table
         return (
-            fp,
+            robot_digest(self.robot),
             tuple(t.pose),
             tuple(t.size),
             self.sweeper is not None,
