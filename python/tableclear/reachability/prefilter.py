@@ -69,68 +69,38 @@ class GridPrefilter:
     ) -> IntArray:
         """Grid indices (M, 3) within the exact reach bound of a grasp, footprint off the table;
         ``allowed`` (one per region pose) restricts the region's poses further."""
-        g = self.grid
-        T_world_flange = T_world_tcp @ self.T_tcp_flange
-        p05 = T_world_flange[:3, :3] @ self.reach_c + T_world_flange[:3, 3]
-        r = self.wrist_reach + self.mount_offset
-        region_hit = None
         if self.region_idx is not None:
-            # The region's poses within the same disk: the same set as below, intersected.
-            ri = self.region_idx
-            near = np.hypot(ri[:, 0] * g.lam - p05[0], ri[:, 1] * g.lam - p05[1]) <= r
-            if allowed is not None:
-                near &= allowed
-            idx = ri[near]
-            region_hit = self._region_footprint_hit()[near]
-        else:
-            ix = np.arange(np.floor((p05[0] - r) / g.lam), np.ceil((p05[0] + r) / g.lam) + 1)
-            iy = np.arange(np.floor((p05[1] - r) / g.lam), np.ceil((p05[1] + r) / g.lam) + 1)
-            mx, my = np.meshgrid(ix, iy, indexing="ij")
-            near = np.hypot(mx * g.lam - p05[0], my * g.lam - p05[1]) <= r
-            gx, gy = mx[near], my[near]
-            k = np.arange(g.n_yaw)
-            idx = np.column_stack(
-                [np.repeat(gx, g.n_yaw), np.repeat(gy, g.n_yaw), np.tile(k, len(gx))]
-            ).astype(np.int64)
+            return self.region_poses([T_world_tcp], [allowed])[0]
+        g = self.grid
+        (p05,) = self._wrist_points([T_world_tcp])
+        r = self.wrist_reach + self.mount_offset
+        ix = np.arange(np.floor((p05[0] - r) / g.lam), np.ceil((p05[0] + r) / g.lam) + 1)
+        iy = np.arange(np.floor((p05[1] - r) / g.lam), np.ceil((p05[1] + r) / g.lam) + 1)
+        mx, my = np.meshgrid(ix, iy, indexing="ij")
+        near = np.hypot(mx * g.lam - p05[0], my * g.lam - p05[1]) <= r
+        gx, gy = mx[near], my[near]
+        k = np.arange(g.n_yaw)
+        idx = np.column_stack(
+            [np.repeat(gx, g.n_yaw), np.repeat(gy, g.n_yaw), np.tile(k, len(gx))]
+        ).astype(np.int64)
         pose = g.pose(idx[:, 0], idx[:, 1], idx[:, 2])
-        # Shoulder point (a UR arm's frame 1 origin) in the world, exactly, for every pose.
-        p01_base = self.p01_base
-        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-        p01 = np.column_stack(
-            [
-                pose[:, 0] + c * p01_base[0] - s * p01_base[1],
-                pose[:, 1] + s * p01_base[0] + c * p01_base[1],
-                np.full(len(pose), p01_base[2]),
-            ]
-        )
-        keep = np.linalg.norm(p01 - p05, axis=1) <= self.wrist_reach + 1e-9
-        hit = self._footprint_hit(pose) if region_hit is None else region_hit
-        out: IntArray = idx[keep & ~hit]
+        keep = np.linalg.norm(self._shoulders(pose) - p05, axis=1) <= self.wrist_reach + 1e-9
+        out: IntArray = idx[keep & ~self._footprint_hit(pose)]
         return out
 
     def region_poses(
         self, T_world_tcps: Sequence[FloatArray], allowed: Sequence[npt.NDArray[np.bool_] | None]
     ) -> list[IntArray]:
-        """:meth:`poses` of several grasp poses at once, on the region (the
-        same indices, in the same order): the region's shoulder points and footprints are the
-        same for every grasp, so only the distances are per grasp."""
+        """:meth:`poses` of several grasp poses at once, on the region (the same indices, in
+        the same order): the region's shoulder points and footprints are the same for every
+        grasp, so only the distances are per grasp."""
         assert self.region_idx is not None
         ri, g = self.region_idx, self.grid
         if not len(T_world_tcps):
             return []
         if self._region_p01 is None:
-            pose = g.pose(ri[:, 0], ri[:, 1], ri[:, 2])
-            c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-            b = self.p01_base
-            self._region_p01 = np.column_stack(
-                [
-                    pose[:, 0] + c * b[0] - s * b[1],
-                    pose[:, 1] + s * b[0] + c * b[1],
-                    np.full(len(pose), b[2]),
-                ]
-            )
-        T = np.stack(T_world_tcps) @ self.T_tcp_flange
-        p05 = T[:, :3, :3] @ self.reach_c + T[:, :3, 3]  # (G, 3)
+            self._region_p01 = self._shoulders(g.pose(ri[:, 0], ri[:, 1], ri[:, 2]))
+        p05 = self._wrist_points(T_world_tcps)
         r = self.wrist_reach + self.mount_offset
         xy = ri[:, :2] * g.lam
         free = ~self._region_footprint_hit()
@@ -148,6 +118,24 @@ class GridPrefilter:
                     near[k] &= m
             out.extend(ri[m] for m in near)
         return out
+
+    def _wrist_points(self, T_world_tcps: Sequence[FloatArray]) -> FloatArray:
+        """(G, 3) the flange point ``reach_c`` (a UR arm's wrist centre) of each grasp pose."""
+        T = np.stack(T_world_tcps) @ self.T_tcp_flange
+        out: FloatArray = T[:, :3, :3] @ self.reach_c + T[:, :3, 3]
+        return out
+
+    def _shoulders(self, pose: FloatArray) -> FloatArray:
+        """(M, 3) the arm-base point ``reach_p`` (a UR arm's shoulder) at each base pose."""
+        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+        b = self.p01_base
+        return np.column_stack(
+            [
+                pose[:, 0] + c * b[0] - s * b[1],
+                pose[:, 1] + s * b[0] + c * b[1],
+                np.full(len(pose), b[2]),
+            ]
+        )
 
     def _footprint_hit(self, pose: FloatArray) -> npt.NDArray[np.bool_]:
         """Whether the base footprint at each pose (M, 3) overlaps the table."""
