@@ -5,6 +5,7 @@ use numpy::{
     IntoPyArray, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
     PyReadonlyArray3, PyReadwriteArray2, PyReadwriteArray3,
 };
+use std::borrow::Cow;
 use std::mem::MaybeUninit;
 
 use pyo3::exceptions::PyValueError;
@@ -123,6 +124,20 @@ fn check_targets(t: &ArrayView3<'_, f64>) -> PyResult<()> {
     Ok(())
 }
 
+/// A batch of (N, 4, 4) poses as N and their row-major values: C-contiguous input is
+/// borrowed as is, other layouts are copied.
+pub(crate) fn pose_batch<'a>(
+    targets: &'a PyReadonlyArray3<'_, f64>,
+) -> PyResult<(usize, Cow<'a, [f64]>)> {
+    let t = targets.as_array();
+    check_targets(&t)?;
+    let flat = match targets.as_slice() {
+        Ok(v) => Cow::Borrowed(v),
+        Err(_) => Cow::Owned(t.iter().copied().collect()),
+    };
+    Ok((t.shape()[0], flat))
+}
+
 /// Every IK branch for a batch of flange poses in the DH base frame.
 ///
 /// Returns `(q, valid)` with shapes (N, 8, 6) and (N, 8); invalid slots hold zeros.
@@ -140,18 +155,8 @@ fn ur_ik<'py>(
     isa: Option<&str>,
 ) -> PyResult<(Bound<'py, PyArray3<f64>>, Bound<'py, PyArray2<bool>>)> {
     let (isa, p, opt) = ik_setup(&dh, &lower, &upper, tol, q6_free, isa)?;
-    let t = targets.as_array();
-    check_targets(&t)?;
-    let n = t.shape()[0];
-    // Borrow C-contiguous input as is; copy only arrays with other layouts.
-    let copied: Vec<f64>;
-    let flat: &[f64] = match targets.as_slice() {
-        Ok(v) => v,
-        Err(_) => {
-            copied = t.iter().copied().collect();
-            &copied
-        }
-    };
+    let (n, flat) = pose_batch(&targets)?;
+    let flat: &[f64] = &flat;
     // Outputs come from NumPy's allocator (which asks the kernel for huge pages on large
     // arrays), uninitialised like np.empty: the solver writes every element.
     // SAFETY: the arrays are new and not yet visible to Python; only MaybeUninit views of

@@ -10,6 +10,7 @@ use pyo3::prelude::*;
 
 use crate::kinematics::numeric::{Chain, JointKind, NumericOptions};
 use crate::kinematics::Affine;
+use crate::python::pose_batch;
 
 fn affine(m: impl Fn(usize, usize) -> f64) -> Affine {
     std::array::from_fn(|r| std::array::from_fn(|c| m(r, c)))
@@ -132,19 +133,8 @@ fn numeric_ik<'py>(
             "redundant_joint {redundant_joint} is not a joint of this {dof}-joint chain"
         )));
     }
-    let t = targets.as_array();
-    if t.shape()[1..] != [4, 4] {
-        return Err(PyValueError::new_err("targets must have shape (N, 4, 4)"));
-    }
-    let n = t.shape()[0];
-    let copied: Vec<f64>;
-    let flat: &[f64] = match targets.as_slice() {
-        Ok(v) => v,
-        Err(_) => {
-            copied = t.iter().copied().collect();
-            &copied
-        }
-    };
+    let (n, flat) = pose_batch(&targets)?;
+    let flat: &[f64] = &flat;
     let opt = NumericOptions {
         max_solutions,
         n_seeds,
@@ -190,11 +180,7 @@ fn numeric_ik_near<'py>(
     if !(tol.is_finite() && tol > 0.0) {
         return Err(PyValueError::new_err("tol must be positive"));
     }
-    let t = targets.as_array();
-    if t.shape()[1..] != [4, 4] {
-        return Err(PyValueError::new_err("targets must have shape (N, 4, 4)"));
-    }
-    let n = t.shape()[0];
+    let (n, flat) = pose_batch(&targets)?;
     let s = seeds.as_array();
     if s.shape() != [n, dof] {
         return Err(PyValueError::new_err(format!(
@@ -202,10 +188,9 @@ fn numeric_ik_near<'py>(
             s.shape()
         )));
     }
-    if !t.iter().chain(s.iter()).all(|v| v.is_finite()) {
+    if !flat.iter().chain(s.iter()).all(|v| v.is_finite()) {
         return Err(PyValueError::new_err("targets and seeds must be finite"));
     }
-    let flat: Vec<f64> = t.iter().copied().collect();
     let seed: Vec<f64> = s.iter().copied().collect();
     let opt = NumericOptions {
         max_iters,
