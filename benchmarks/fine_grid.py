@@ -11,7 +11,8 @@ first ``--scenes`` scenes of ``bench paper`` (5 objects each).
 * **DP alone**: ``_core.solve_dp`` on the scene's problem, median of ``--repeats``; the
   baseline in the same process is the dense relaxation (``sparse=False``: every subset
   relaxes whole rows). The DP with dominated bases forced on (``base_dominance=True``)
-  shows how many it removes and what finding them costs. ``Problem.native()`` is timed
+  shows how many it removes and what finding them costs. ``auto expected`` is the time
+  ``method="auto"`` expects of the DP (``planning.auto_choice``), to compare. ``Problem.native()`` is timed
   with its zero-copy hand-over of the K x K matrix against a copy of it (a writeable
   matrix is copied).
 """
@@ -36,7 +37,7 @@ from _machine import machine
 from tableclear import _core
 from tableclear.costs.problem import compute_costs, to_problem
 from tableclear.experiments.paper import scene_seed
-from tableclear.planning import Plan, Problem, check_plan
+from tableclear.planning import Plan, Problem, auto_choice, check_plan
 from tableclear.scene.generate import random_scene
 from tableclear.scene.schema import Scene
 
@@ -138,12 +139,13 @@ def bench_scene(name: str, scene: Scene, path: Path, lam: float, phi: float, rep
     dp_forced = timed(forced, repeats)
     copied_problem = copy.copy(problem)
     copied_problem.nav = np.array(problem.nav)  # writeable: the core copies it
+    expected = auto_choice(problem).dp_expected_s or 0.0
     held = timed(partial(to_core, problem), repeats)
     copied = timed(partial(to_core, copied_problem), repeats)
     return (
         f"{name:18s} K = {problem.num_bases:6d}: plan {median(walls):5.2f} s wall, "
         f"{max(rss):4.2f} GiB peak RSS (max of runs), cost {plan.cost:.3f} proven "
-        f"optimal | DP {dp_sparse:5.3f} s, dense {dp_dense:5.3f} s "
+        f"optimal | DP {dp_sparse:5.3f} s (auto expected {expected:5.3f} s), dense {dp_dense:5.3f} s "
         f"({dp_dense / dp_sparse:4.2f}x), with dominated bases removed {dp_forced:5.3f} s "
         f"({dominated} of {problem.num_bases}) | problem to the core: held "
         f"{held:5.3f} s, copied {copied:5.3f} s"

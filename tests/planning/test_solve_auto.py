@@ -137,6 +137,7 @@ def test_dp_replaces_a_poor_meta_plan(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_timed_out_dp_gives_an_honest_bound(monkeypatch: pytest.MonkeyPatch) -> None:
     # The DP is expected to be instant, so auto runs it, but it gets no time.
     monkeypatch.setattr(solve_module, "AUTO_DP_BYTES_PER_S", 1 << 60)
+    monkeypatch.setattr(solve_module, "AUTO_DP_NAV_BYTES_PER_S", 1 << 60)
     p = table_problem(4, 13, 200)
     exact = solve(p, "dp")
     plan = solve(p, time_limit=1e-4)
@@ -175,7 +176,8 @@ def test_auto_chooses_meta_over_the_memory_budget() -> None:
 
 def test_auto_chooses_meta_when_the_dp_would_not_finish_in_time() -> None:
     p = table_problem(1, 20, 150)  # about 1.1 GiB of DP tables
-    expected = _core.dp_memory_estimate(p.native()) / solve_module.AUTO_DP_BYTES_PER_S
+    native = p.native()
+    expected = solve_module.dp_expected_seconds(native, _core.dp_memory_estimate(native))
     assert expected > 2 * solve_module.AUTO_SLICE_S
     choice = auto_choice(p, time_limit=expected / 2)
     assert choice.method == "meta" and "expected to take" in choice.reason
@@ -232,3 +234,15 @@ def test_meta_method_passes_its_options() -> None:
 def test_bad_options_are_user_errors(options: dict[str, Any], message: str) -> None:
     with pytest.raises(UserInputError, match=message):
         solve(random_problem(1, 3, 3), **options)
+
+
+def test_a_fine_grids_matrix_counts_towards_the_expected_time() -> None:
+    # Three objects over 3,000 bases: tiny tables, but a 72 MB matrix that the DP reads
+    # several times (bounds, local search, relaxations).
+    p = table_problem(2, 3, 3000)
+    native = p.native()
+    tables = _core.dp_memory_estimate(native) / solve_module.AUTO_DP_BYTES_PER_S
+    choice = auto_choice(p, time_limit=0.1)
+    assert choice.dp_expected_s is not None and tables < 0.01 < choice.dp_expected_s
+    # Not a quarter of the limit: the metaheuristic's slice first, then the DP.
+    assert choice.method == "dp" and choice.slice_s is not None

@@ -30,6 +30,11 @@ Progress = Callable[[float, float, float], None]
 # 2-core development machine (table_problem, 12-21 objects, 60-200 bases); taken low, so
 # that "expected to finish" errs towards giving the time to the metaheuristic.
 AUTO_DP_BYTES_PER_S = 100 << 20
+# Plus its passes over the K x K navigation matrix (the bounds, the local search, the
+# relaxations), which the memory estimate does not count: it shares the problem's matrix.
+# `benchmarks/fine_grid.py` measured the DP alone at 0.24-0.95 s for matrices of
+# 0.41-1.6 GB (K = 7,169-14,144, 5 objects): 0.96-2.6 GB/s; taken low, as above.
+AUTO_DP_NAV_BYTES_PER_S = 1 << 30
 # Without a time limit, or when the DP is expected to take at most this fraction of it, the
 # DP runs alone: a metaheuristic cutoff hardly speeds it up (its bounds, not its incumbent,
 # limit the pruning), so a metaheuristic run first would only add time.
@@ -78,6 +83,13 @@ def _seconds(s: float) -> str:
     return f"{s:.2g} s" if s >= 0.01 else "under 0.01 s"
 
 
+def dp_expected_seconds(native: Any, nbytes: int) -> float:
+    """The exact DP's expected time on the 2-core development machine: its tables
+    (``nbytes``, its memory estimate) and its reads of the navigation matrix."""
+    bases = int(native.num_bases)
+    return nbytes / AUTO_DP_BYTES_PER_S + 8.0 * bases * bases / AUTO_DP_NAV_BYTES_PER_S
+
+
 def _auto_choice(
     native: Any, num_objects: int, time_limit: float | None, memory_budget: int
 ) -> AutoChoice:
@@ -89,7 +101,7 @@ def _auto_choice(
             f"{num_objects} objects, above the exact DP's limit of {_core.DP_MAX_OBJECTS}",
         )
     nbytes = int(_core.dp_memory_estimate(native))
-    expected = nbytes / AUTO_DP_BYTES_PER_S
+    expected = dp_expected_seconds(native, nbytes)
     if nbytes > memory_budget:
         return AutoChoice(
             "meta",
