@@ -35,6 +35,9 @@ def test_plan_refine_reports_both_costs(scene_file: Path) -> None:
     text = " ".join(out.stdout.split())
     assert "refined" in text and "saving" in text and "coarse λ = 0.25 m" in text
     assert "fine λ = 0.125 m, φ = 22.5°" in text
+    default = run("plan", str(scene_file), "--refine")
+    assert default.returncode == 0, default.stderr
+    assert "(3 intermediate levels)" in " ".join(default.stdout.split())
     pol = run("plan", str(scene_file), "--refine", "--polish")
     assert pol.returncode == 0, pol.stderr
     assert "polished" in " ".join(pol.stdout.split())

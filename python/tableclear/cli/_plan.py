@@ -103,6 +103,10 @@ def check_refine(
     return fine
 
 
+def _levels(n: int) -> str:
+    return f"{n} intermediate level" + ("s" if n > 1 else "")
+
+
 def render_refinement(rp: RefinedPlan, out: Console) -> None:
     """One line: the plan was refined, coarse and refined cost, the saving, the times."""
     assert rp.coarse is not None
@@ -116,7 +120,7 @@ def render_refinement(rp: RefinedPlan, out: Console) -> None:
         f"cost {rp.plan.cost:.2f} s: saving {rp.saving:.2f} s ({rp.saving_pct:.1f} %); "
         f"time {s.get('coarse', 0.0):.2f} s coarse + "
         f"{s.get('total', 0.0) - s.get('coarse', 0.0):.2f} s refining"
-        + (f" ({len(rp.via)} intermediate level)" if rp.via else ""),
+        + (f" ({_levels(len(rp.via))})" if rp.via else ""),
         highlight=False,
     )
 
