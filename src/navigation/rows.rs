@@ -122,9 +122,37 @@ struct Columns {
     /// Group boundaries: positions `bounds[g]..bounds[g + 1]`.
     bounds: Vec<usize>,
     yaw: Vec<f64>,
-    /// (K, V) `arrive` and (K, S) `from_state` tables, in column order.
-    arrive: Vec<f64>,
-    from_state: Vec<f64>,
+    /// Per column (in column order) its `arrive` (V) then its `from_state` (S) table:
+    /// the through-graph half of every leg into it, against a row pose's `via` terms.
+    ends: Vec<f64>,
+    /// Per column group: its point, and its `h_in` table (V), flat so that the per-group
+    /// set-up streams too (reaching them through each group's [`EndTables`] missed the cache).
+    group_pt: Vec<P2>,
+    group_h_in: Vec<f64>,
+}
+
+/// `min(init, min_u x[u] + y[u])`, four lanes at a time. Times are finite or +inf, never
+/// NaN, so a plain comparison is the minimum (cheaper than f64::min, which must handle
+/// NaN) and the order of the terms does not change the result.
+#[inline(always)]
+fn least_sum(x: &[f64], y: &[f64], init: f64) -> f64 {
+    let mut acc = [f64::INFINITY; 4];
+    let (xs, ys) = (x.chunks_exact(4), y.chunks_exact(4));
+    let mut best = init;
+    for (a, b) in xs.remainder().iter().zip(ys.remainder()) {
+        let t = a + b;
+        best = if t < best { t } else { best };
+    }
+    for (a, b) in xs.zip(ys) {
+        for l in 0..4 {
+            let t = a[l] + b[l];
+            acc[l] = if t < acc[l] { t } else { acc[l] };
+        }
+    }
+    for t in acc {
+        best = if t < best { t } else { best };
+    }
+    best
 }
 
 /// Rows of the matrix for a group of poses sharing one point: travel times (with docking)
@@ -139,18 +167,54 @@ fn fill_group(
     pts: &[P2],
     dock: &[f64],
 ) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // Wheels target baseline x86-64; the inner minima use 4-wide AVX2 when the CPU
+        // has it.
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            unsafe { fill_group_avx2(world, lim, members, tables, cols, pts, dock) };
+            return;
+        }
+    }
+    fill_group_portable(world, lim, members, tables, cols, pts, dock);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn fill_group_avx2(
+    world: &World,
+    lim: &Limits,
+    members: &mut [(usize, &mut [f64])],
+    tables: &[EndTables],
+    cols: &Columns,
+    pts: &[P2],
+    dock: &[f64],
+) {
+    fill_group_portable(world, lim, members, tables, cols, pts, dock);
+}
+
+#[inline(always)]
+fn fill_group_portable(
+    world: &World,
+    lim: &Limits,
+    members: &mut [(usize, &mut [f64])],
+    tables: &[EndTables],
+    cols: &Columns,
+    pts: &[P2],
+    dock: &[f64],
+) {
     let i0 = members[0].0;
     let p = pts[i0];
     let a0 = &tables[i0];
     let v = a0.depart.len();
     let s = a0.to_state.len();
     let mut turn = vec![f64::INFINITY; v];
-    let mut via = vec![f64::INFINITY; v];
+    let mut via = vec![f64::INFINITY; v + s];
     let mut tail = Vec::new();
-    for gw in cols.bounds.windows(2) {
+    for (gi, gw) in cols.bounds.windows(2).enumerate() {
         let (lo, hi) = (gw[0], gw[1]);
-        let first = cols.perm[lo];
-        let q = pts[first];
+        let q = cols.group_pt[gi];
         let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
         let d = dx.hypot(dy);
         if d < 1e-9 {
@@ -166,10 +230,12 @@ fn fill_group(
         let visible = world.segment_free(p, q);
         let h = if visible { dy.atan2(dx) } else { 0.0 };
         let drive = lim.drive(d);
-        let b0 = &tables[first];
+        // The first column's arrive table and the group's h_in (shared by its members).
+        let b0_arrive = &cols.ends[lo * (v + s)..lo * (v + s) + v];
+        let b0_h_in = &cols.group_h_in[gi * v..(gi + 1) * v];
         for (u, t) in turn.iter_mut().enumerate() {
-            *t = if a0.depart[u].is_finite() && b0.arrive[u].is_finite() {
-                lim.turn(a0.h_out[u], b0.h_in[u])
+            *t = if a0.depart[u].is_finite() && b0_arrive[u].is_finite() {
+                lim.turn(a0.h_out[u], b0_h_in[u])
             } else {
                 f64::INFINITY
             };
@@ -184,43 +250,30 @@ fn fill_group(
             }
         }));
         for (i, row) in members.iter_mut() {
-            let a = &tables[*i];
+            let (a, row) = (&tables[*i], &mut **row);
             let head = if visible {
                 lim.turn(a.yaw, h) + drive
             } else {
                 f64::INFINITY
             };
-            for ((x, t), dep) in via.iter_mut().zip(&turn).zip(&a.depart) {
+            // The through-graph halves from this row pose: by one corner (the turn there
+            // is the group pair's), then by the graph's edge states.
+            for ((x, t), dep) in via[..v].iter_mut().zip(&turn).zip(&a.depart) {
                 *x = dep + t;
             }
+            via[v..].copy_from_slice(&a.to_state);
             for (c, end) in (lo..hi).zip(&tail) {
-                let mut best = head + end;
-                // Times are finite or +inf, never NaN: a plain comparison is the minimum
-                // (cheaper than f64::min, which must handle NaN).
-                for (x, y) in via.iter().zip(&cols.arrive[c * v..(c + 1) * v]) {
-                    let t = x + y;
-                    if t < best {
-                        best = t;
-                    }
-                }
-                for (x, y) in a.to_state.iter().zip(&cols.from_state[c * s..(c + 1) * s]) {
-                    let t = x + y;
-                    if t < best {
-                        best = t;
-                    }
-                }
-                row[cols.perm[c]] = best;
+                let ends = &cols.ends[c * (v + s)..(c + 1) * (v + s)];
+                row[cols.perm[c]] = least_sum(&via, ends, head + end);
             }
         }
     }
     for (i, row) in members.iter_mut() {
-        for (j, x) in row.iter_mut().enumerate() {
-            *x = if *i == j {
-                0.0
-            } else {
-                *x + dock[*i] + dock[j]
-            };
+        let di = dock[*i];
+        for (x, dj) in row.iter_mut().zip(dock) {
+            *x = *x + di + dj;
         }
+        row[*i] = 0.0;
     }
 }
 
@@ -258,13 +311,20 @@ pub fn nav_rows(
     }
     let cols = Columns {
         yaw: perm.iter().map(|&j| yaw[j]).collect(),
-        arrive: perm
+        ends: perm
             .iter()
-            .flat_map(|&j| tables[j].arrive.iter().copied())
+            .flat_map(|&j| {
+                tables[j]
+                    .arrive
+                    .iter()
+                    .chain(&tables[j].from_state)
+                    .copied()
+            })
             .collect(),
-        from_state: perm
+        group_pt: groups.iter().map(|grp| pts[grp[0]]).collect(),
+        group_h_in: groups
             .iter()
-            .flat_map(|&j| tables[j].from_state.iter().copied())
+            .flat_map(|grp| tables[grp[0]].h_in.iter().copied())
             .collect(),
         perm,
         bounds,

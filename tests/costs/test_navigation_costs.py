@@ -56,6 +56,21 @@ def test_kernel_equals_reference_and_paths_avoid_grown_obstacles(with_obstacle: 
     assert detours > 0, "no path went around an obstacle: the test would prove little"
 
 
+def test_kernel_equals_reference_with_several_yaws_per_point() -> None:
+    # A grid's poses share points (one per yaw); the kernel shares each point's geometry
+    # across its yaws, which random poses never exercise.
+    scene = _scene_with_obstacle(0)
+    world = NavWorld.of(scene, default_robot())
+    points = _free_poses(world, np.random.default_rng(2), 8)
+    yaws = (-2.5, 0.0, 1.9)
+    poses = np.array([[x, y, yaw] for x, y, _ in points for yaw in yaws])
+    nc = navigation_costs(world, poses, poses[0])
+    for i in range(len(poses)):
+        for j in range(len(poses)):
+            t, _ = reference_path(world, poses[i], poses[j])
+            assert t == pytest.approx(nc.matrix[i, j], abs=1e-9), (i, j)
+
+
 def test_docking_drives_are_clear_and_end_where_the_base_can_turn() -> None:
     scene = random_scene(0)
     rob = default_robot()
