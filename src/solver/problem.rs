@@ -84,6 +84,23 @@ fn check_vec(name: &str, v: &[f64], len: usize) -> Result<(), ProblemError> {
     Ok(())
 }
 
+/// Whether every entry is a finite non-negative time, in four lanes with no branch per
+/// entry: the least entry must be >= 0, and `x * 0.0` is NaN exactly for +-inf and NaN.
+fn all_times(x: &[f64]) -> bool {
+    let (mut lo, mut bad) = ([0.0f64; 4], [0.0f64; 4]);
+    let chunks = x.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for l in 0..4 {
+            lo[l] = if c[l] < lo[l] { c[l] } else { lo[l] };
+            bad[l] += c[l] * 0.0;
+        }
+    }
+    rest.iter().all(|&x| x >= 0.0 && x.is_finite())
+        && lo.iter().all(|&l| l >= 0.0)
+        && bad.iter().all(|&b| b == 0.0)
+}
+
 impl Problem {
     /// Build and validate a problem; every error names the offending field or object.
     pub fn new(
@@ -107,8 +124,7 @@ impl Problem {
             )));
         }
         // Fast path (vectorised, no branch per entry); the loop below names the culprit.
-        let clean = nav.iter().all(|x| x.is_finite() && *x >= 0.0)
-            && (0..num_bases).all(|i| nav[i * num_bases + i] == 0.0);
+        let clean = all_times(&nav) && (0..num_bases).all(|i| nav[i * num_bases + i] == 0.0);
         for i in (0..num_bases).filter(|_| !clean) {
             for j in 0..num_bases {
                 let x = nav[i * num_bases + j];
@@ -536,6 +552,25 @@ impl Compact {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn all_times_agrees_with_a_test_per_entry() {
+        let odd = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1e-300, -0.0, 0.0, 5e307];
+        let mut r = crate::solver::testutil::Lcg::new(7);
+        for len in 0..40 {
+            for _ in 0..30 {
+                let mut x: Vec<f64> = (0..len).map(|_| r.below(1000) as f64 / 7.0).collect();
+                for _ in 0..r.below(3) {
+                    if len > 0 {
+                        let at = r.below(len as u64) as usize;
+                        x[at] = odd[r.below(odd.len() as u64) as usize];
+                    }
+                }
+                let want = x.iter().all(|&v| v.is_finite() && v >= 0.0);
+                assert_eq!(all_times(&x), want, "{x:?}");
+            }
+        }
+    }
 
     fn tiny() -> Problem {
         // Two bases, two objects; object 1 reachable from both.
