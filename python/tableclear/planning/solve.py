@@ -32,8 +32,10 @@ Progress = Callable[[float, float, float], None]
 AUTO_DP_BYTES_PER_S = 100 << 20
 # Plus its passes over the K x K navigation matrix (the bounds, the local search, the
 # relaxations), which the memory estimate does not count: it shares the problem's matrix.
-# `benchmarks/fine_grid.py` measured the DP alone at 0.24-0.95 s for matrices of
-# 0.41-1.6 GB (K = 7,169-14,144, 5 objects): 0.96-2.6 GB/s; taken low, as above.
+# `benchmarks/fine_grid.py` measured the DP alone at 0.15-0.95 s for matrices of
+# 0.41-1.6 GB (K = 7,169-14,144, 5 objects): 0.88-2.6 GB/s. Taken at about the slowest,
+# not below: a DP expected too slow loses the time limit to the metaheuristic, while one
+# that overruns still returns its incumbent with a proven bound.
 AUTO_DP_NAV_BYTES_PER_S = 1 << 30
 # Without a time limit, or when the DP is expected to take at most this fraction of it, the
 # DP runs alone: a metaheuristic cutoff hardly speeds it up (its bounds, not its incumbent,
