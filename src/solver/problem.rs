@@ -555,7 +555,15 @@ mod tests {
 
     #[test]
     fn all_times_agrees_with_a_test_per_entry() {
-        let odd = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1e-300, -0.0, 0.0, 5e307];
+        let odd = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -1e-300,
+            -0.0,
+            0.0,
+            5e307,
+        ];
         let mut r = crate::solver::testutil::Lcg::new(7);
         for len in 0..40 {
             for _ in 0..30 {
