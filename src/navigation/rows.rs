@@ -155,55 +155,49 @@ fn least_sum(x: &[f64], y: &[f64], init: f64) -> f64 {
     best
 }
 
+/// What every row group reads: the world, the limits, the per-pose tables and columns.
+struct Shared<'a> {
+    world: &'a World,
+    lim: &'a Limits,
+    tables: &'a [EndTables],
+    cols: &'a Columns,
+    pts: &'a [P2],
+    dock: &'a [f64],
+}
+
 /// Rows of the matrix for a group of poses sharing one point: travel times (with docking)
 /// from each member to every pose. The geometry of each leg is computed once per pair of
 /// point groups, the yaw-dependent parts once per pose pair.
-fn fill_group(
-    world: &World,
-    lim: &Limits,
-    members: &mut [(usize, &mut [f64])],
-    tables: &[EndTables],
-    cols: &Columns,
-    pts: &[P2],
-    dock: &[f64],
-) {
+fn fill_group(sh: &Shared, members: &mut [(usize, &mut [f64])]) {
     #[cfg(target_arch = "x86_64")]
     {
         // Wheels target baseline x86-64; the inner minima use 4-wide AVX2 when the CPU
         // has it.
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2, checked just above.
-            unsafe { fill_group_avx2(world, lim, members, tables, cols, pts, dock) };
+            unsafe { fill_group_avx2(sh, members) };
             return;
         }
     }
-    fill_group_portable(world, lim, members, tables, cols, pts, dock);
+    fill_group_portable(sh, members);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn fill_group_avx2(
-    world: &World,
-    lim: &Limits,
-    members: &mut [(usize, &mut [f64])],
-    tables: &[EndTables],
-    cols: &Columns,
-    pts: &[P2],
-    dock: &[f64],
-) {
-    fill_group_portable(world, lim, members, tables, cols, pts, dock);
+unsafe fn fill_group_avx2(sh: &Shared, members: &mut [(usize, &mut [f64])]) {
+    fill_group_portable(sh, members);
 }
 
 #[inline(always)]
-fn fill_group_portable(
-    world: &World,
-    lim: &Limits,
-    members: &mut [(usize, &mut [f64])],
-    tables: &[EndTables],
-    cols: &Columns,
-    pts: &[P2],
-    dock: &[f64],
-) {
+fn fill_group_portable(sh: &Shared, members: &mut [(usize, &mut [f64])]) {
+    let Shared {
+        world,
+        lim,
+        tables,
+        cols,
+        pts,
+        dock,
+    } = *sh;
     let i0 = members[0].0;
     let p = pts[i0];
     let a0 = &tables[i0];
@@ -339,8 +333,16 @@ pub fn nav_rows(
                 .collect()
         })
         .collect();
+    let shared = Shared {
+        world,
+        lim,
+        tables: &tables,
+        cols: &cols,
+        pts,
+        dock,
+    };
     work.into_par_iter().for_each(|mut members| {
-        fill_group(world, lim, &mut members, &tables, &cols, pts, dock);
+        fill_group(&shared, &mut members);
     });
     out
 }
