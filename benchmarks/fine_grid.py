@@ -12,9 +12,9 @@ first ``--scenes`` scenes of ``bench paper`` (5 objects each).
   baseline in the same process is the dense relaxation (``sparse=False``: every subset
   relaxes whole rows). The DP with dominated bases forced on (``base_dominance=True``)
   shows how many it removes and what finding them costs. ``auto expected`` is the time
-  ``method="auto"`` expects of the DP (``planning.auto_choice``), to compare. ``Problem.native()`` is timed
-  with its zero-copy hand-over of the K x K matrix against a copy of it (a writeable
-  matrix is copied).
+  ``method="auto"`` expects of the DP (``planning.auto_choice``), to compare.
+  ``Problem.native()`` is timed with its zero-copy hand-over of the K x K matrix against a
+  copy of it (a writeable matrix is copied).
 """
 
 from __future__ import annotations
@@ -145,7 +145,8 @@ def bench_scene(name: str, scene: Scene, path: Path, lam: float, phi: float, rep
     return (
         f"{name:18s} K = {problem.num_bases:6d}: plan {median(walls):5.2f} s wall, "
         f"{max(rss):4.2f} GiB peak RSS (max of runs), cost {plan.cost:.3f} proven "
-        f"optimal | DP {dp_sparse:5.3f} s (auto expected {expected:5.3f} s), dense {dp_dense:5.3f} s "
+        f"optimal | DP {dp_sparse:5.3f} s (auto expected {expected:5.3f} s), "
+        f"dense {dp_dense:5.3f} s "
         f"({dp_dense / dp_sparse:4.2f}x), with dominated bases removed {dp_forced:5.3f} s "
         f"({dominated} of {problem.num_bases}) | problem to the core: held "
         f"{held:5.3f} s, copied {copied:5.3f} s"
