@@ -13,6 +13,7 @@
 
 pub mod bounds;
 pub mod brute;
+pub mod compact;
 pub mod constraints;
 pub mod dominance;
 pub mod dp;
@@ -26,9 +27,10 @@ pub(crate) mod testutil;
 
 use std::fmt;
 
+pub use compact::Compact;
 pub use constraints::{Dropoff, Tray};
 pub use matrix::Matrix;
-pub use problem::{Action, Compact, Problem, ProblemError};
+pub use problem::{Action, Problem, ProblemError};
 
 /// Counters reported with a solution (they end up in the plan's `stats`).
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -130,3 +130,20 @@ pub fn random_tray_problem(seed: u64, n: usize, k: usize, blocked: bool) -> Prob
     })
     .expect("valid tray problem")
 }
+
+/// Two bases, two objects; object 1 reachable from both.
+pub fn tiny() -> Problem {
+    Problem::new(
+        2,
+        2,
+        vec![1.0, 2.0],
+        vec![0.0, 3.0, 4.0, 0.0],
+        Some(vec![0.5, 0.25]),
+        vec![
+            Action::new(0, 0, 5.0),
+            Action::new(1, 1, 6.0),
+            Action::new(1, 0, 7.0),
+        ],
+    )
+    .unwrap()
+}
