@@ -17,7 +17,7 @@ the life of one call such as :func:`tableclear.refine.refine_plan`.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 import numpy.typing as npt
@@ -84,18 +84,7 @@ class PoseRows:
         return cls(*(np.concatenate([getattr(p, f) for p in parts]) for f in _FIELDS))
 
 
-_FIELDS = (
-    "reach",
-    "kinematic",
-    "kept",
-    "q_pre",
-    "q_grasp",
-    "q_lift",
-    "branch",
-    "tray",
-    "time",
-    "manipulability",
-)
+_FIELDS = tuple(f.name for f in fields(PoseRows))
 
 GraspId = tuple[object, ...]
 """What a grasp's outcomes depend on besides the pose (see :meth:`PoseMemo.grasp_id`)."""
