@@ -156,11 +156,6 @@ def on_grid(poses: Any, lam: float, phi_deg: float) -> bool:
     return True
 
 
-def plan_region(sp: ScenePlan, half_xy: float, half_yaw_deg: float) -> Region:
-    """The boxes (half-widths m, degrees) around the distinct base poses of a plan's grasps."""
-    return plan_boxes(sp, half_xy, half_yaw_deg)
-
-
 def plan_boxes(
     sp: ScenePlan, half_xy: float, half_yaw_deg: float, fixed: bool = False, near: bool = False
 ) -> Region:

@@ -24,7 +24,7 @@ from tableclear.refine import (
     POLISH,
     Level,
     on_grid,
-    plan_region,
+    plan_boxes,
     polish_level,
     polish_region,
     refine_plan,
@@ -202,9 +202,9 @@ def test_polish_moves_poses_with_their_objects_and_is_never_worse() -> None:
     # Every action of the polished problem is at a pose of an earlier plan, or in a box of
     # the fine plan's pose that grasps that object.
     region = polish_region(rp.fine_plan, POLISH)
-    earlier = plan_region(rp.fine_plan, 0, 0) | plan_region(rp.coarse, 0, 0)
+    earlier = plan_boxes(rp.fine_plan, 0, 0) | plan_boxes(rp.coarse, 0, 0)
     for v in rp.via:
-        earlier = earlier | plan_region(v, 0, 0)
+        earlier = earlier | plan_boxes(v, 0, 0)
     costs = rp.costs
     for a in range(len(costs.action_time)):
         pose = costs.bases[costs.action_base[a]][None]
