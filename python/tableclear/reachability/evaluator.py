@@ -135,7 +135,6 @@ class CandidateEvaluator:
         self.grid = grid
         self.kin = kinematics_of(robot)
         self.pre = GridPrefilter(robot, table, grid, region)
-        self.region_idx = self.pre.region_idx
         self.timer = GraspTimer.of(robot)
         self.caps = CapsuleModel.of(robot)
         self.sweeper = None
@@ -183,13 +182,13 @@ class CandidateEvaluator:
         outcomes it holds are taken from it instead of evaluated, and the others are added
         to it (the same candidates either way)."""
         self._payloads = payloads
-        if self.region_idx is None:
+        if self.pre.region_idx is None:
             assert regions is None, "per-grasp regions need a region"
             idx_list = [self.prefilter(T) for T in T_world_tcps]
         elif regions is None:
             idx_list = self.pre.region_poses(T_world_tcps, [None] * len(T_world_tcps))
         else:
-            ri = self.region_idx
+            ri = self.pre.region_idx
             poses = self.grid.pose(ri[:, 0], ri[:, 1], ri[:, 2])
             masks: dict[Region, npt.NDArray[np.bool_]] = {}
             for part in regions:
